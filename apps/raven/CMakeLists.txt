@@ -1,0 +1,9 @@
+# build/raven: one program, git-style subcommands (CONTRACT.md).
+add_executable(raven
+  main.cc
+  cmd_simulate.cc
+  cmd_eval.cc
+)
+target_link_libraries(raven PRIVATE raven_io CLI11::CLI11 Threads::Threads)
+set_target_properties(raven PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+raven_apply_flags(raven)

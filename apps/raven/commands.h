@@ -1,0 +1,25 @@
+// The raven CLI's subcommands. Each Add*Command registers a CLI11
+// subcommand on the root app and returns the function that runs it once the
+// command line has been parsed. The CLI is a thin layer over libraven: the
+// functions parse flags, call the library and print; exceptions escape to
+// main(), which turns them into one line on stderr and exit status 1.
+#pragma once
+
+#include <functional>
+#include <vector>
+
+#include <CLI/CLI.hpp>
+
+namespace raven::cli {
+
+struct Command {
+  CLI::App* app = nullptr;     // the subcommand, owned by the root app
+  std::function<int()> run;    // returns the exit status
+};
+
+// raven simulate --scenario NAME --out DIR ...   (apps/raven/cmd_simulate.cc)
+Command AddSimulateCommand(CLI::App& root);
+// raven eval --truth T --detections D [--detections D2] --out REPORT_DIR   (cmd_eval.cc)
+Command AddEvalCommand(CLI::App& root);
+
+}  // namespace raven::cli
