@@ -1,0 +1,197 @@
+#include "raven/io/rig_file.h"
+
+#include <cmath>
+#include <filesystem>
+#include <numbers>
+#include <stdexcept>
+
+#include <opencv2/core/persistence.hpp>
+
+#include "raven/io/atomic_file.h"
+
+namespace raven {
+namespace {
+
+constexpr double kRadToDeg = 180.0 / std::numbers::pi;
+
+[[noreturn]] void Fail(const std::string& path, const std::string& what) {
+  throw std::runtime_error(path + ": " + what);
+}
+
+cv::FileStorage Open(const std::string& path) {
+  std::error_code ec;
+  if (!std::filesystem::is_regular_file(path, ec)) Fail(path, "no such file");
+  cv::FileStorage fs;
+  try {
+    if (!fs.open(path, cv::FileStorage::READ)) Fail(path, "cannot open as YAML/XML");
+  } catch (const cv::Exception& e) {
+    Fail(path, std::string("cannot parse: ") + e.err);
+  }
+  return fs;
+}
+
+int ReadInt(const cv::FileNode& root, const std::string& path, const char* key) {
+  const cv::FileNode n = root[key];
+  if (n.empty() || n.isNone()) Fail(path, std::string(key) + ": missing");
+  if (!n.isInt()) Fail(path, std::string(key) + ": expected an integer");
+  return static_cast<int>(n);
+}
+
+double ReadReal(const cv::FileNode& n, const std::string& path, const std::string& key) {
+  if (!n.isInt() && !n.isReal()) Fail(path, key + ": expected a number");
+  // .nan/.inf are parsed by FileStorage as reals; Rig::Check() refuses them.
+  return static_cast<double>(n);
+}
+
+std::optional<double> ReadOptionalReal(const cv::FileNode& root, const std::string& path,
+                                       const char* key) {
+  const cv::FileNode n = root[key];
+  if (n.empty() || n.isNone()) return std::nullopt;
+  return ReadReal(n, path, key);
+}
+
+double ReadRequiredReal(const cv::FileNode& root, const std::string& path, const char* key) {
+  auto v = ReadOptionalReal(root, path, key);
+  if (!v) Fail(path, std::string(key) + ": missing");
+  return *v;
+}
+
+cv::Mat ReadMatrix(const cv::FileNode& n, const std::string& path, const std::string& key) {
+  cv::Mat m;
+  try {
+    if (n.isMap()) {
+      n >> m;
+    } else if (n.isSeq()) {
+      std::vector<double> v;
+      for (const auto& item : n) v.push_back(ReadReal(item, path, key));
+      m = cv::Mat(v, true).reshape(1, 1);
+    } else {
+      Fail(path, key + ": expected a matrix");
+    }
+  } catch (const cv::Exception& e) {
+    Fail(path, key + ": malformed matrix (" + e.err + ")");
+  }
+  if (m.empty()) Fail(path, key + ": empty matrix");
+  if (m.channels() != 1) Fail(path, key + ": expected a single-channel matrix");
+  cv::Mat d;
+  m.convertTo(d, CV_64F);
+  return d;
+}
+
+std::optional<LinearAngleModel> ReadAngleModel(const cv::FileNode& root, const std::string& path,
+                                               const char* key) {
+  const cv::FileNode n = root[key];
+  if (n.empty() || n.isNone()) return std::nullopt;
+  const cv::Mat m = ReadMatrix(n, path, key);
+  if (m.total() != 2) Fail(path, std::string(key) + ": expected 1x2 (slope, intercept)");
+  return LinearAngleModel{m.at<double>(0), m.at<double>(1)};
+}
+
+// M1..T from one or two FileStorage roots.
+std::optional<OpenCvCalibration> ReadCalibration(const cv::FileNode& a, const std::string& path_a,
+                                                 const cv::FileNode& b, const std::string& path_b) {
+  static const char* kKeys[] = {"M1", "D1", "M2", "D2", "R", "T"};
+  int present = 0;
+  for (const char* key : kKeys) {
+    if (!a[key].empty() || !b[key].empty()) ++present;
+  }
+  if (present == 0) return std::nullopt;
+  OpenCvCalibration c;
+  cv::Mat* targets[] = {&c.M1, &c.D1, &c.M2, &c.D2, &c.R, &c.T};
+  for (int i = 0; i < 6; ++i) {
+    const char* key = kKeys[i];
+    if (!a[key].empty()) {
+      *targets[i] = ReadMatrix(a[key], path_a, key);
+    } else if (!b[key].empty()) {
+      *targets[i] = ReadMatrix(b[key], path_b, key);
+    } else {
+      Fail(path_a, std::string(key) + ": missing (M1, D1, M2, D2, R, T must be given together)");
+    }
+  }
+  return c;
+}
+
+Rig Validated(Rig rig, const std::string& path) {
+  if (const std::string e = rig.Check(); !e.empty()) Fail(path, e);
+  return rig;
+}
+
+}  // namespace
+
+Rig ReadRigFile(const std::string& path) {
+  cv::FileStorage fs = Open(path);
+  const cv::FileNode root = fs.root();
+  Rig rig;
+  rig.image_width = ReadInt(root, path, "image_width");
+  rig.image_height = ReadInt(root, path, "image_height");
+  rig.baseline_m = ReadRequiredReal(root, path, "baseline_m");
+  rig.hfov_deg = ReadRequiredReal(root, path, "hfov_deg");
+  rig.vfov_deg = ReadRequiredReal(root, path, "vfov_deg");
+  rig.camera_height_m = ReadOptionalReal(root, path, "camera_height_m");
+  rig.alpha_model = ReadAngleModel(root, path, "alpha_model");
+  rig.beta_model = ReadAngleModel(root, path, "beta_model");
+  rig.calibration = ReadCalibration(root, path, root, path);
+  return Validated(std::move(rig), path);
+}
+
+Rig ReadOpenCvStereoCalib(const std::string& intrinsics_path, const std::string& extrinsics_path,
+                          int image_width, int image_height) {
+  cv::FileStorage intrinsics = Open(intrinsics_path);
+  cv::FileStorage extrinsics = Open(extrinsics_path);
+  const cv::FileNode a = intrinsics.root();
+  const cv::FileNode b = extrinsics.root();
+  Rig rig;
+  rig.calibration = ReadCalibration(a, intrinsics_path, b, extrinsics_path);
+  if (!rig.calibration) Fail(intrinsics_path, "M1: missing");
+  for (const cv::FileNode* n : {&a, &b}) {
+    if (!(*n)["image_width"].empty() && image_width <= 0)
+      image_width = ReadInt(*n, n == &a ? intrinsics_path : extrinsics_path, "image_width");
+    if (!(*n)["image_height"].empty() && image_height <= 0)
+      image_height = ReadInt(*n, n == &a ? intrinsics_path : extrinsics_path, "image_height");
+  }
+  if (image_width <= 0 || image_height <= 0)
+    Fail(intrinsics_path, "image_width/image_height: not in the file; give the image size");
+  rig.image_width = image_width;
+  rig.image_height = image_height;
+  // The view-angle fields describe the right camera (camera 2, the reference).
+  const cv::Mat& M2 = rig.calibration->M2;
+  if (M2.rows == 3 && M2.cols == 3 && M2.at<double>(0, 0) > 0 && M2.at<double>(1, 1) > 0) {
+    rig.hfov_deg = 2.0 * std::atan(0.5 * image_width / M2.at<double>(0, 0)) * kRadToDeg;
+    rig.vfov_deg = 2.0 * std::atan(0.5 * image_height / M2.at<double>(1, 1)) * kRadToDeg;
+  }
+  rig.baseline_m = cv::norm(rig.calibration->T);
+  return Validated(std::move(rig), extrinsics_path);
+}
+
+void WriteRigFile(const std::string& path, const Rig& rig) {
+  if (const std::string e = rig.Check(); !e.empty())
+    throw std::invalid_argument("rig: " + e);
+  std::string text;
+  try {
+    cv::FileStorage fs(".yml", cv::FileStorage::WRITE | cv::FileStorage::MEMORY |
+                                   cv::FileStorage::FORMAT_YAML);
+    fs << "image_width" << rig.image_width;
+    fs << "image_height" << rig.image_height;
+    fs << "baseline_m" << rig.baseline_m;
+    fs << "hfov_deg" << rig.hfov_deg;
+    fs << "vfov_deg" << rig.vfov_deg;
+    if (rig.camera_height_m) fs << "camera_height_m" << *rig.camera_height_m;
+    if (rig.alpha_model)
+      fs << "alpha_model"
+         << cv::Mat(cv::Matx12d(rig.alpha_model->slope_deg_per_px, rig.alpha_model->intercept_deg));
+    if (rig.beta_model)
+      fs << "beta_model"
+         << cv::Mat(cv::Matx12d(rig.beta_model->slope_deg_per_px, rig.beta_model->intercept_deg));
+    if (rig.calibration) {
+      const OpenCvCalibration& c = *rig.calibration;
+      fs << "M1" << c.M1 << "D1" << c.D1 << "M2" << c.M2 << "D2" << c.D2;
+      fs << "R" << c.R << "T" << c.T;
+    }
+    text = fs.releaseAndGetString();
+  } catch (const cv::Exception& e) {
+    throw std::runtime_error(path + ": cannot format rig: " + e.err);
+  }
+  WriteFileAtomically(path, text);
+}
+
+}  // namespace raven

@@ -1,1 +1,199 @@
+#include "raven/core/view_angle_model.h"
+
+#include <cmath>
+#include <numbers>
+#include <random>
+#include <vector>
+
+#include <gmock/gmock.h>
 #include <gtest/gtest.h>
+#include <opencv2/calib3d.hpp>
+
+#include "geometry_matchers.h"
+
+namespace raven {
+namespace {
+
+using raven::testing::PointNearRelative;
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Rig ThesisRig() {
+  Rig rig;  // 160x120, 57 x 41 degrees, 0.5 m
+  return rig;
+}
+
+Rig CorrectedRig() {
+  Rig rig = ThesisRig();
+  // A corrective model in the spirit of Figures 4.12-4.13.
+  rig.alpha_model = LinearAngleModel{55.0 / 160.0, -27.4};
+  rig.beta_model = LinearAngleModel{-42.0 / 120.0, 20.8};
+  return rig;
+}
+
+struct Case {
+  std::string name;
+  Rig rig;
+};
+
+class RoundTrip : public ::testing::TestWithParam<Case> {};
+
+// Project -> triangulate over the whole field of view, near to far.
+TEST_P(RoundTrip, ProjectThenTriangulateRecoversThePoint) {
+  const ViewAngleModel model(GetParam().rig);
+  const Rig& rig = GetParam().rig;
+  int checked = 0;
+  for (double u = 0; u <= rig.image_width - 1; u += 7.5) {
+    for (double v = 0; v <= rig.image_height - 1; v += 5.5) {
+      for (double z : {0.5, 1.7, 3.0, 10.0, 41.0, 60.0, 300.0}) {
+        // A point on the right camera's ray through (u, v) at depth z.
+        const double alpha = model.AlphaFromColumn(u);
+        const double beta = model.BetaFromRow(v, alpha);
+        const Eigen::Vector3d p(z * std::tan(alpha), z * std::tan(beta) / std::cos(alpha), z);
+        const auto projection = model.Project(p);
+        ASSERT_TRUE(projection.has_value());
+        EXPECT_NEAR(projection->u_right, u, 1e-9);
+        EXPECT_NEAR(projection->v_right, v, 1e-9);
+        const Triangulation t = model.TriangulatePixel(projection->u_right, projection->v_right,
+                                                       projection->disparity_px());
+        ASSERT_EQ(t.status, TriangulationStatus::kOk);
+        EXPECT_THAT(t.point_m, PointNearRelative(p, 1e-9)) << "u=" << u << " v=" << v;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 1000);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, RoundTrip,
+                         ::testing::Values(Case{"Ideal", ThesisRig()},
+                                           Case{"CorrectiveModels", CorrectedRig()}),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(ViewAngleModel, AlphaSpansTheHorizontalViewAngle) {
+  const ViewAngleModel model(ThesisRig());
+  // Pixel edges k = 0 and k = n (eq. 3-7) are u = -1/2 and u = n - 1/2.
+  EXPECT_NEAR(model.AlphaFromColumn(-0.5), -28.5 * kDeg, 1e-12);
+  EXPECT_NEAR(model.AlphaFromColumn(159.5), 28.5 * kDeg, 1e-12);
+  EXPECT_NEAR(model.AlphaFromColumn(79.5), 0.0, 1e-15);
+}
+
+TEST(ViewAngleModel, BetaAtTheTopEdgeIsHalfBetaMax) {
+  // eq. 3-12 must reproduce eq. 3-11 at the image's top edge (j = 0).
+  const ViewAngleModel model(ThesisRig());
+  for (double alpha : {0.0, 0.1, -0.3, 0.49}) {
+    EXPECT_NEAR(model.BetaFromRow(-0.5, alpha), 0.5 * model.BetaMax(alpha), 1e-12);
+    EXPECT_NEAR(model.BetaFromRow(119.5, alpha), -0.5 * model.BetaMax(alpha), 1e-12);
+  }
+  EXPECT_NEAR(model.BetaMax(0), 41.0 * kDeg, 1e-12);
+}
+
+TEST(ViewAngleModel, PrintedEq312HalvesTanBetaWhichExplainsEq41) {
+  const ViewAngleModel model(ThesisRig());
+  for (double v : {0.0, 17.0, 80.0, 119.0}) {
+    EXPECT_NEAR(std::tan(model.BetaFromRowAsPrinted(v, 0.2)),
+                0.5 * std::tan(model.BetaFromRow(v, 0.2)), 1e-12);
+  }
+  // A vertical view angle that compensates the halving: 2 atan(2 tan(41/2)).
+  const double compensating_deg = 2.0 * std::atan(2.0 * std::tan(20.5 * kDeg)) / kDeg;
+  EXPECT_NEAR(compensating_deg, 73.610, 0.05);  // eq. 4-1's "effective" beta_max(0)
+}
+
+// The ideal model is a pinhole camera: eq. 3-19 must agree with the
+// textbook z = f s / d and with OpenCV's triangulation.
+TEST(ViewAngleModel, Eq319AgreesWithPinholeTriangulation) {
+  const Rig rig = ThesisRig();
+  const ViewAngleModel model(rig);
+  const double fx = 0.5 * rig.image_width / std::tan(0.5 * rig.hfov_deg * kDeg);
+  const double fy = 0.5 * rig.image_height / std::tan(0.5 * rig.vfov_deg * kDeg);
+  const double cx = 0.5 * (rig.image_width - 1), cy = 0.5 * (rig.image_height - 1);
+  const cv::Matx33d K(fx, 0, cx, 0, fy, cy, 0, 0, 1);
+  // OpenCV camera axes (y down); right camera at the origin, left at x = -s.
+  cv::Matx34d P_right(1, 0, 0, 0, 0, 1, 0, 0, 0, 0, 1, 0);
+  cv::Matx34d P_left(1, 0, 0, rig.baseline_m, 0, 1, 0, 0, 0, 0, 1, 0);
+  P_right = K * P_right;
+  P_left = K * P_left;
+
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<double> col(0, rig.image_width - 1), row(0, rig.image_height - 1),
+      disparity(0.2, 40);
+  for (int i = 0; i < 500; ++i) {
+    const double u = col(rng), v = row(rng), d = disparity(rng);
+    const Triangulation t = model.TriangulatePixel(u, v, d);
+    ASSERT_EQ(t.status, TriangulationStatus::kOk);
+    const double z = fx * rig.baseline_m / d;
+    const Eigen::Vector3d pinhole((u - cx) * z / fx, -(v - cy) * z / fy, z);
+    EXPECT_THAT(t.point_m, PointNearRelative(pinhole, 1e-12));
+
+    cv::Mat right_pt = (cv::Mat_<double>(2, 1) << u, v);
+    cv::Mat left_pt = (cv::Mat_<double>(2, 1) << u + d, v);
+    cv::Mat X;
+    cv::triangulatePoints(cv::Mat(P_right), cv::Mat(P_left), right_pt, left_pt, X);
+    const double w = X.at<double>(3);
+    const Eigen::Vector3d opencv(X.at<double>(0) / w, -X.at<double>(1) / w, X.at<double>(2) / w);
+    EXPECT_THAT(t.point_m, PointNearRelative(opencv, 1e-8));
+  }
+}
+
+// The tangent form we evaluate equals the printed cot form of eq. 3-19.
+TEST(ViewAngleModel, TangentFormEqualsPrintedEq319) {
+  const ViewAngleModel model(ThesisRig());
+  const double s = ThesisRig().baseline_m;
+  for (auto [a1, a2, b1] : {std::tuple{0.1, 0.12, 0.05}, std::tuple{-0.3, -0.28, -0.1},
+                            std::tuple{0.4, 0.41, 0.2}}) {
+    const double c1 = 1 / std::tan(a1), c2 = 1 / std::tan(a2);
+    const double x = s * c2 / (c1 - c2);
+    const double y = s * std::tan(b1) * c2 / std::sin(a1) / (c1 - c2);
+    const double z = s * c2 * c1 / (c1 - c2);
+    const Triangulation t = model.Triangulate(a1, a2, b1);
+    ASSERT_EQ(t.status, TriangulationStatus::kOk);
+    EXPECT_THAT(t.point_m, PointNearRelative(Eigen::Vector3d(x, y, z), 1e-12));
+  }
+}
+
+TEST(ViewAngleModel, CentreColumnHasNoCotSingularity) {
+  const ViewAngleModel model(ThesisRig());
+  const Triangulation t = model.TriangulatePixel(79.5, 59.5, 2.0);  // alpha1 = 0 exactly
+  ASSERT_EQ(t.status, TriangulationStatus::kOk);
+  EXPECT_NEAR(t.point_m.x(), 0.0, 1e-15);
+  EXPECT_TRUE(t.point_m.allFinite());
+}
+
+TEST(ViewAngleModel, ZeroDisparityIsParallelRays) {
+  const ViewAngleModel model(ThesisRig());
+  EXPECT_EQ(model.TriangulatePixel(40, 60, 0.0).status, TriangulationStatus::kParallelRays);
+  EXPECT_EQ(model.Triangulate(0.2, 0.2, 0.0).status, TriangulationStatus::kParallelRays);
+}
+
+TEST(ViewAngleModel, NegativeDisparityIsBehindTheRig) {
+  const ViewAngleModel model(ThesisRig());
+  EXPECT_EQ(model.TriangulatePixel(40, 60, -1.0).status, TriangulationStatus::kBehindRig);
+  EXPECT_EQ(model.Triangulate(0.2, 0.1, 0.0).status, TriangulationStatus::kBehindRig);
+}
+
+TEST(ViewAngleModel, PointBehindTheRigDoesNotProject) {
+  const ViewAngleModel model(ThesisRig());
+  EXPECT_FALSE(model.Project(Eigen::Vector3d(0.3, 0.2, -5.0)).has_value());
+  EXPECT_FALSE(model.Project(Eigen::Vector3d(0.3, 0.2, 0.0)).has_value());
+  EXPECT_FALSE(model.Project(Eigen::Vector3d(NAN, 0.2, 3.0)).has_value());
+}
+
+TEST(ViewAngleModel, IdealRowsAreEpipolar) {
+  // Identical parallel cameras: a point has the same row in both images.
+  const ViewAngleModel model(ThesisRig());
+  for (const Eigen::Vector3d& p : {Eigen::Vector3d(2.5, 0.6, 41), Eigen::Vector3d(-1, -1.5, 4),
+                                  Eigen::Vector3d(0.2, 1.0, 2)}) {
+    const auto q = model.Project(p);
+    ASSERT_TRUE(q.has_value());
+    EXPECT_NEAR(q->v_left, q->v_right, 1e-9);
+    EXPECT_GT(q->disparity_px(), 0.0);
+  }
+}
+
+TEST(ViewAngleModel, RefusesABadRig) {
+  Rig rig;
+  rig.baseline_m = 0;
+  EXPECT_THROW(ViewAngleModel{rig}, std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace raven
