@@ -33,6 +33,8 @@ endif()
 # The library, one target per stage of the thesis pipeline (Figure 3.1).
 add_subdirectory(src/raven/core)
 add_subdirectory(src/raven/io)
+add_subdirectory(src/raven/band)
+add_subdirectory(src/raven/source)
 add_subdirectory(src/raven/sim)
 add_subdirectory(src/raven/eval)
 

@@ -1,1 +1,6 @@
-# placeholder
+raven_add_test(raven_cli_test
+  SRCS
+    raven_cli_test.cc
+  LINK_LIBS
+)
+add_dependencies(raven_cli_test raven)

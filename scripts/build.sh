@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Configures and builds one build tree.
+#   scripts/build.sh [release|asan] [cmake --build args...]
+set -euo pipefail
+cd "$(dirname "$0")/.."
+kind="${1:-release}"
+shift || true
+jobs="${RAVEN_JOBS:-$(nproc)}"
+case "$kind" in
+  release)
+    cmake -S . -B build -DCMAKE_BUILD_TYPE=Release >/dev/null
+    cmake --build build -j"$jobs" "$@"
+    ;;
+  asan)
+    # The test suite under AddressSanitizer + UBSan (no benchmarks).
+    cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRAVEN_SANITIZE=ON \
+      -DRAVEN_BUILD_BENCH=OFF >/dev/null
+    cmake --build build-asan -j"$jobs" "$@"
+    ;;
+  *)
+    echo "usage: scripts/build.sh [release|asan] [cmake --build args...]" >&2
+    exit 2
+    ;;
+esac

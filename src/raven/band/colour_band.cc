@@ -1,0 +1,193 @@
+#include "raven/band/colour_band.h"
+
+#include <algorithm>
+#include <limits>
+#include <stdexcept>
+
+namespace raven {
+namespace {
+
+void CheckImageAndRect(const cv::Mat& image, const cv::Rect& rect, const char* what) {
+  if (image.type() != CV_8UC3)
+    throw std::invalid_argument(std::string(what) + ": image must be CV_8UC3");
+  if (rect.width <= 0 || rect.height <= 0 || rect.x < 0 || rect.y < 0 ||
+      rect.x + rect.width > image.cols || rect.y + rect.height > image.rows)
+    throw std::invalid_argument(std::string(what) + ": rectangle outside the image or empty");
+}
+
+}  // namespace
+
+void VerticalColourBand(const cv::Mat& image, const cv::Rect& strip, ColourBand& band) {
+  CheckImageAndRect(image, strip, "VerticalColourBand");
+  band.resize(strip.height);
+  const float scale = 1.0f / static_cast<float>(strip.width);
+  for (int i = 0; i < strip.height; ++i) {
+    const uint8_t* p = image.ptr<uint8_t>(strip.y + i) + 3 * strip.x;
+    // Integer sums are exact (<= 2^31 for any strip narrower than 8 M px).
+    uint32_t sb = 0, sg = 0, sr = 0;
+    for (int c = 0; c < strip.width; ++c, p += 3) {
+      sb += p[0];
+      sg += p[1];
+      sr += p[2];
+    }
+    band.b[i] = static_cast<float>(sb) * scale;
+    band.g[i] = static_cast<float>(sg) * scale;
+    band.r[i] = static_cast<float>(sr) * scale;
+  }
+}
+
+void HorizontalColourBand(const cv::Mat& image, const cv::Rect& window, ColourBand& band) {
+  CheckImageAndRect(image, window, "HorizontalColourBand");
+  band.resize(window.width);
+  thread_local std::vector<uint32_t> sums;
+  sums.assign(3 * static_cast<size_t>(window.width), 0u);
+  for (int row = window.y; row < window.y + window.height; ++row) {
+    const uint8_t* p = image.ptr<uint8_t>(row) + 3 * window.x;
+    for (int k = 0; k < 3 * window.width; ++k) sums[k] += p[k];
+  }
+  const float scale = 1.0f / static_cast<float>(window.height);
+  for (int i = 0; i < window.width; ++i) {
+    band.b[i] = static_cast<float>(sums[3 * i + 0]) * scale;
+    band.g[i] = static_cast<float>(sums[3 * i + 1]) * scale;
+    band.r[i] = static_cast<float>(sums[3 * i + 2]) * scale;
+  }
+}
+
+std::string ColourCrossOptions::Check() const {
+  if (max_shift < min_shift) return "max_shift: must be >= min_shift";
+  if (min_overlap < 1) return "min_overlap: must be >= 1";
+  if (rival_exclusion < 1) return "rival_exclusion: must be >= 1";
+  return {};
+}
+
+void ColourCrossErrors(const ColourBand& a, const ColourBand& b, const ColourCrossOptions& options,
+                       std::vector<double>& errors, std::vector<int>& overlaps) {
+  const int n_shifts = options.max_shift - options.min_shift + 1;
+  errors.resize(n_shifts);
+  overlaps.resize(n_shifts);
+  const int na = a.size(), nb = b.size();
+  for (int k = 0; k < n_shifts; ++k) {
+    const int shift = options.min_shift + k;
+    // Overlap: indices i of a with 0 <= i + shift < nb.
+    const int begin = std::max(0, -shift);
+    const int end = std::min(na, nb - shift);
+    const int overlap = std::max(0, end - begin);
+    overlaps[k] = overlap;
+    if (overlap < options.min_overlap) {
+      errors[k] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
+    double sum = 0;
+    for (int i = begin; i < end; ++i) sum += ColourDistance(a, i, b, i + shift);
+    errors[k] = sum / overlap;  // total error: the mean colour distance (3.4)
+  }
+}
+
+double ColourCrossErrorAt(const ColourBand& a, const ColourBand& b, double shift, int min_overlap) {
+  const int whole = static_cast<int>(std::floor(shift));
+  const float t = static_cast<float>(shift - whole);
+  const int na = a.size(), nb = b.size();
+  // Sample i of a meets b between j = i + whole and j + 1: both must exist.
+  const int begin = std::max(0, -whole);
+  const int end = std::min(na, nb - whole - (t > 0 ? 1 : 0));
+  const int overlap = end - begin;
+  if (overlap < min_overlap || overlap <= 0) return std::numeric_limits<double>::quiet_NaN();
+  double sum = 0;
+  for (int i = begin; i < end; ++i) {
+    const int j = i + whole;
+    const int j1 = t > 0 ? j + 1 : j;
+    const float bb = b.b[j] + t * (b.b[j1] - b.b[j]);
+    const float bg = b.g[j] + t * (b.g[j1] - b.g[j]);
+    const float br = b.r[j] + t * (b.r[j1] - b.r[j]);
+    const float db = a.b[i] - bb, dg = a.g[i] - bg, dr = a.r[i] - br;
+    sum += std::sqrt(db * db + dg * dg + dr * dr);
+  }
+  return sum / overlap;
+}
+
+ColourCrossResult ColourCrossOptimize(const ColourBand& a, const ColourBand& b,
+                                      const ColourCrossOptions& options,
+                                      ColourCrossWorkspace& workspace) {
+  if (const std::string e = options.Check(); !e.empty())
+    throw std::invalid_argument("ColourCrossOptions: " + e);
+  ColourCrossErrors(a, b, options, workspace.errors, workspace.overlaps);
+  const std::vector<double>& e = workspace.errors;
+  const int n = static_cast<int>(e.size());
+
+  ColourCrossResult result;
+  int best = -1;
+  for (int k = 0; k < n; ++k) {
+    if (std::isnan(e[k])) continue;
+    if (best < 0 || e[k] < e[best]) best = k;  // first of equal minima: smallest shift
+  }
+  if (best < 0) return result;
+  result.valid = true;
+  result.shift = options.min_shift + best;
+  result.error = e[best];
+  result.overlap = workspace.overlaps[best];
+  result.shift_subpx = result.shift;
+
+  const bool has_left = best > 0 && !std::isnan(e[best - 1]);
+  const bool has_right = best + 1 < n && !std::isnan(e[best + 1]);
+  if (has_left && has_right) {
+    const double em = e[best - 1], e0 = e[best], ep = e[best + 1];
+    result.sharpness = 0.5 * ((em - e0) + (ep - e0));
+    double delta = 0;
+    if (options.subpixel == SubpixelFit::kParabola) {
+      const double curvature = em - 2 * e0 + ep;
+      if (curvature > 0) delta = 0.5 * (em - ep) / curvature;
+    } else if (options.subpixel == SubpixelFit::kEquiangular) {
+      // Two lines of equal and opposite slope through the three points.
+      const double rise = std::max(em, ep) - e0;
+      if (rise > 0) delta = 0.5 * (em - ep) / rise;
+    } else if (options.subpixel == SubpixelFit::kInterpolated) {
+      // Golden-section search of the interpolated error on the side of the
+      // lower neighbour (the minimum lies between the best shift and it).
+      const double lo0 = em < ep ? -1.0 : 0.0;
+      double lo = lo0, hi = lo0 + 1.0;
+      constexpr double kInvPhi = 0.6180339887498949;
+      double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
+      auto at = [&](double d) {
+        const double v = ColourCrossErrorAt(a, b, result.shift + d, options.min_overlap);
+        return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
+      };
+      double f1 = at(x1), f2 = at(x2);
+      for (int iteration = 0; iteration < 24; ++iteration) {  // 0.618^24 < 1e-5 px
+        if (f1 < f2) {
+          hi = x2;
+          x2 = x1;
+          f2 = f1;
+          x1 = hi - kInvPhi * (hi - lo);
+          f1 = at(x1);
+        } else {
+          lo = x1;
+          x1 = x2;
+          f1 = f2;
+          x2 = lo + kInvPhi * (hi - lo);
+          f2 = at(x2);
+        }
+      }
+      delta = 0.5 * (lo + hi);
+      if (std::min(f1, f2) > e0) delta = 0;  // the whole-sample minimum is best
+    }
+    result.shift_subpx = result.shift + std::clamp(delta, -0.5, 0.5);
+  }
+
+  // Uniqueness: the lowest local minimum outside the best valley.
+  result.rival_error = std::numeric_limits<double>::infinity();
+  for (int k = 0; k < n; ++k) {
+    if (std::abs(k - best) < options.rival_exclusion || std::isnan(e[k])) continue;
+    const bool left_ok = k == 0 || std::isnan(e[k - 1]) || e[k] <= e[k - 1];
+    const bool right_ok = k + 1 == n || std::isnan(e[k + 1]) || e[k] <= e[k + 1];
+    if (left_ok && right_ok && e[k] < result.rival_error) {
+      result.rival_error = e[k];
+      result.rival_shift = options.min_shift + k;
+    }
+  }
+  if (std::isfinite(result.rival_error)) {
+    result.uniqueness_ratio = result.rival_error > 0 ? result.error / result.rival_error : 1.0;
+  }
+  return result;
+}
+
+}  // namespace raven

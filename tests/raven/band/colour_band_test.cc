@@ -1,0 +1,221 @@
+#include "raven/band/colour_band.h"
+
+#include <cmath>
+#include <random>
+
+#include <gtest/gtest.h>
+#include <opencv2/imgproc.hpp>
+
+namespace raven {
+namespace {
+
+cv::Mat RandomImage(int rows, int cols, uint32_t seed) {
+  cv::Mat image(rows, cols, CV_8UC3);
+  cv::RNG rng(seed);
+  rng.fill(image, cv::RNG::UNIFORM, 0, 256);
+  return image;
+}
+
+ColourBand BandFromFunction(int n, double offset, double (*f)(double)) {
+  ColourBand band;
+  band.resize(n);
+  for (int i = 0; i < n; ++i) {
+    const double t = i - offset;
+    band.b[i] = static_cast<float>(f(t));
+    band.g[i] = static_cast<float>(f(1.7 * t + 3));
+    band.r[i] = static_cast<float>(f(0.6 * t - 5));
+  }
+  return band;
+}
+
+double Smooth(double t) { return 128 + 60 * std::sin(0.21 * t) + 40 * std::cos(0.083 * t + 1); }
+
+// Awkward sizes on purpose: 1 column, odd widths, a window touching the edge.
+TEST(ColourBand, BandsAreTheMeansOpenCvReduceGives) {
+  for (auto [rows, cols] : {std::pair{1, 1}, std::pair{3, 7}, std::pair{121, 161}}) {
+    const cv::Mat image = RandomImage(rows, cols, 11u * rows + cols);
+    const cv::Rect rect(cols / 3, rows / 4, cols - cols / 3, rows - rows / 4);
+    ColourBand vertical, horizontal;
+    VerticalColourBand(image, rect, vertical);
+    HorizontalColourBand(image, rect, horizontal);
+    cv::Mat row_means, column_means;
+    cv::Mat roi;
+    image(rect).convertTo(roi, CV_32FC3);
+    cv::reduce(roi, row_means, 1, cv::REDUCE_AVG);     // one value per row
+    cv::reduce(roi, column_means, 0, cv::REDUCE_AVG);  // one value per column
+    ASSERT_EQ(vertical.size(), rect.height);
+    ASSERT_EQ(horizontal.size(), rect.width);
+    for (int i = 0; i < rect.height; ++i) {
+      const cv::Vec3f m = row_means.at<cv::Vec3f>(i, 0);
+      EXPECT_NEAR(vertical.b[i], m[0], 1e-3);
+      EXPECT_NEAR(vertical.g[i], m[1], 1e-3);
+      EXPECT_NEAR(vertical.r[i], m[2], 1e-3);
+    }
+    for (int i = 0; i < rect.width; ++i) {
+      const cv::Vec3f m = column_means.at<cv::Vec3f>(0, i);
+      EXPECT_NEAR(horizontal.b[i], m[0], 1e-3);
+      EXPECT_NEAR(horizontal.r[i], m[2], 1e-3);
+    }
+  }
+}
+
+TEST(ColourBand, RefusesBadInput) {
+  ColourBand band;
+  cv::Mat gray(10, 10, CV_8UC1);
+  EXPECT_THROW(VerticalColourBand(gray, {0, 0, 5, 5}, band), std::invalid_argument);
+  cv::Mat colour(10, 10, CV_8UC3);
+  EXPECT_THROW(HorizontalColourBand(colour, {8, 0, 5, 5}, band), std::invalid_argument);
+  EXPECT_THROW(HorizontalColourBand(colour, {0, 0, 0, 5}, band), std::invalid_argument);
+}
+
+TEST(ColourCross, FindsAWholeSampleShiftWithZeroError) {
+  const ColourBand a = BandFromFunction(40, 0, Smooth);
+  const ColourBand b = BandFromFunction(120, 17, Smooth);  // b[i + 17] == a[i]
+  ColourCrossOptions options;
+  options.min_shift = 0;
+  options.max_shift = 80;
+  ColourCrossWorkspace ws;
+  const ColourCrossResult r = ColourCrossOptimize(a, b, options, ws);
+  ASSERT_TRUE(r.valid);
+  EXPECT_EQ(r.shift, 17);
+  EXPECT_NEAR(r.error, 0.0, 1e-4);
+  EXPECT_NEAR(r.shift_subpx, 17.0, 1e-3);
+  EXPECT_EQ(r.overlap, 40);
+  EXPECT_GT(r.sharpness, 0.0);
+  EXPECT_LT(r.uniqueness_ratio, 0.01);
+}
+
+TEST(ColourCross, NegativeShiftsWithPartialOverlap) {
+  // Registration slides vertical bands both ways with partial overlap.
+  const ColourBand a = BandFromFunction(120, 0, Smooth);
+  const ColourBand b = BandFromFunction(120, -6, Smooth);  // b[i - 6] == a[i]
+  ColourCrossOptions options;
+  options.min_shift = -24;
+  options.max_shift = 24;
+  options.min_overlap = 60;
+  ColourCrossWorkspace ws;
+  const ColourCrossResult r = ColourCrossOptimize(a, b, options, ws);
+  ASSERT_TRUE(r.valid);
+  EXPECT_EQ(r.shift, -6);
+  EXPECT_EQ(r.overlap, 114);
+}
+
+class Subpixel : public ::testing::TestWithParam<SubpixelFit> {};
+
+TEST_P(Subpixel, RefinesFractionalShifts) {
+  double worst = 0;
+  for (double truth = 10.0; truth < 11.0; truth += 0.1) {
+    const ColourBand a = BandFromFunction(50, 0, Smooth);
+    const ColourBand b = BandFromFunction(150, truth, Smooth);
+    ColourCrossOptions options;
+    options.max_shift = 100;
+    options.subpixel = GetParam();
+    ColourCrossWorkspace ws;
+    const ColourCrossResult r = ColourCrossOptimize(a, b, options, ws);
+    worst = std::max(worst, std::abs(r.shift_subpx - truth));
+  }
+  // Either fit beats the thesis's whole-pixel result (worst case 0.5).
+  EXPECT_LT(worst, 0.2);
+}
+
+INSTANTIATE_TEST_SUITE_P(Fits, Subpixel,
+                         ::testing::Values(SubpixelFit::kParabola, SubpixelFit::kEquiangular,
+                                           SubpixelFit::kInterpolated),
+                         [](const auto& info) {
+                           switch (info.param) {
+                             case SubpixelFit::kParabola: return "Parabola";
+                             case SubpixelFit::kEquiangular: return "Equiangular";
+                             default: return "Interpolated";
+                           }
+                         });
+
+TEST(ColourCross, PeriodicStructureIsAmbiguous) {
+  // A picket fence: every period matches equally well.
+  auto fence = [](double t) { return 128 + 100 * std::sin(2 * M_PI * t / 8.0); };
+  const ColourBand a = BandFromFunction(24, 0, fence);
+  const ColourBand b = BandFromFunction(160, 30, fence);
+  ColourCrossOptions options;
+  options.max_shift = 136;
+  ColourCrossWorkspace ws;
+  const ColourCrossResult r = ColourCrossOptimize(a, b, options, ws);
+  ASSERT_TRUE(r.valid);
+  EXPECT_GT(r.uniqueness_ratio, 0.9);
+  EXPECT_EQ((r.rival_shift - r.shift) % 8, 0);
+}
+
+TEST(ColourCross, NoShiftWithEnoughOverlapIsInvalid) {
+  const ColourBand a = BandFromFunction(30, 0, Smooth);
+  const ColourBand b = BandFromFunction(30, 0, Smooth);
+  ColourCrossOptions options;
+  options.min_shift = 25;
+  options.max_shift = 28;
+  options.min_overlap = 10;
+  ColourCrossWorkspace ws;
+  EXPECT_FALSE(ColourCrossOptimize(a, b, options, ws).valid);
+  options.max_shift = 10;  // below min_shift
+  EXPECT_THROW(ColourCrossOptimize(a, b, options, ws), std::invalid_argument);
+}
+
+// A textured fronto-parallel wall at a known subpixel disparity: both images
+// resampled from one source, so only the matcher's own error remains.
+TEST(ColourCross, TexturedWallAtAKnownDisparityWithinATenthOfAPixel) {
+  const int width = 160, height = 120;
+  cv::Mat source = RandomImage(height, width + 40, 9);
+  cv::GaussianBlur(source, source, cv::Size(0, 0), 1.0);
+  const cv::Rect window(50, 45, 36, 24);
+  double worst = 0;
+  for (double disparity = 2.0; disparity < 14.0; disparity += 0.37) {
+    cv::Mat right, left;
+    // right(x) = source(x + 20), left(x) = source(x + 20 - disparity).
+    cv::warpAffine(source, right, cv::Matx23d(1, 0, -20, 0, 1, 0), cv::Size(width, height),
+                   cv::INTER_CUBIC);
+    cv::warpAffine(source, left, cv::Matx23d(1, 0, disparity - 20, 0, 1, 0),
+                   cv::Size(width, height), cv::INTER_CUBIC);
+    ColourBand a, b;
+    HorizontalColourBand(right, window, a);
+    HorizontalColourBand(left, cv::Rect(window.x, window.y, width - window.x, window.height), b);
+    ColourCrossOptions options;
+    options.max_shift = b.size() - a.size();
+    options.min_overlap = a.size();
+    ColourCrossWorkspace ws;
+    const ColourCrossResult r = ColourCrossOptimize(a, b, options, ws);
+    ASSERT_TRUE(r.valid);
+    worst = std::max(worst, std::abs(r.shift_subpx - disparity));
+  }
+  EXPECT_LT(worst, 0.1);
+}
+
+// Feature group correspondence in miniature (3.6): a textured rectangle at a
+// known subpixel disparity; the window's horizontal band against the left
+// band from the window's left edge to the image's right edge.
+TEST(ColourCross, TexturedRectangleAtAKnownDisparity) {
+  const int width = 160, height = 120;
+  const cv::Mat texture = RandomImage(30, 40, 5);
+  cv::Mat blurred;
+  cv::GaussianBlur(texture, blurred, cv::Size(0, 0), 1.2);
+  for (double disparity : {3.0, 7.4, 12.75}) {
+    cv::Mat right(height, width, CV_8UC3, cv::Scalar(90, 120, 100));
+    cv::Mat left = right.clone();
+    const cv::Rect window(60, 40, 40, 30);
+    blurred.copyTo(right(window));
+    // Left image: the same rectangle translated right by the disparity.
+    cv::Mat moved;
+    const cv::Matx23d shift(1, 0, window.x + disparity, 0, 1, window.y);
+    cv::warpAffine(blurred, left, shift, left.size(), cv::INTER_CUBIC, cv::BORDER_TRANSPARENT);
+    ColourBand a, b;
+    HorizontalColourBand(right, window, a);
+    HorizontalColourBand(left, cv::Rect(window.x, window.y, width - window.x, window.height), b);
+    ColourCrossOptions options;
+    options.max_shift = b.size() - a.size();
+    options.min_overlap = a.size();
+    ColourCrossWorkspace ws;
+    const ColourCrossResult r = ColourCrossOptimize(a, b, options, ws);
+    ASSERT_TRUE(r.valid);
+    // The rectangle's edges are resampled against the background: a bias
+    // the wall test above does not have.
+    EXPECT_NEAR(r.shift_subpx, disparity, 0.25) << "disparity " << disparity;
+  }
+}
+
+}  // namespace
+}  // namespace raven
