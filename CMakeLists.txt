@@ -35,6 +35,8 @@ add_subdirectory(src/raven/core)
 add_subdirectory(src/raven/io)
 add_subdirectory(src/raven/band)
 add_subdirectory(src/raven/source)
+add_subdirectory(src/raven/match)
+add_subdirectory(src/raven/range)
 add_subdirectory(src/raven/sim)
 add_subdirectory(src/raven/eval)
 

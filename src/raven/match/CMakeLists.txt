@@ -1,0 +1,7 @@
+# raven_match: feature group correspondence (thesis 3.6) by colour cross optimisation.
+raven_add_library(raven_match
+  SRCS
+    feature_group_correspondence.cc
+  PUBLIC_LINK_LIBS
+    raven_band opencv_core
+)

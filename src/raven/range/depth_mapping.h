@@ -1,0 +1,55 @@
+// Depth mapping of corresponded windows (thesis 3.7, 4.3.2, A.4): the
+// window centre's x, y, z from its disparity (eqs. 3-7, 3-12, 3-19 through
+// the view-angle model, or the rectified OpenCV model when the rig has a
+// calibration), the window's width and height at that range, and the
+// rejection of road-surface targets and of points outside world limits.
+#pragma once
+
+#include <optional>
+#include <string>
+
+#include <Eigen/Core>
+#include <opencv2/core.hpp>
+
+#include "raven/core/stereo_geometry.h"
+
+namespace raven {
+
+struct DepthMappingOptions {
+  // Road-surface rejection (4.3.2): a window whose TOP edge lies less than
+  // this above the ground plane is a marking on the road, not an obstacle.
+  // Metres. Needs the rig's camera_height_m; skipped without it.
+  bool reject_road_surface = true;
+  double road_surface_max_height_m = 0.25;
+  // World limits (A.4, Figure A.10): keep x in [-max_abs_x_m, max_abs_x_m],
+  // z in [min_z_m, max_z_m], y <= max_y_m (metres, thesis frame).
+  double min_z_m = 0.5;    // below the rig's near range (the thesis: 0.5 m)
+  double max_z_m = 250.0;  // beyond this one pixel of disparity is most of the range
+  double max_abs_x_m = 40.0;
+  double max_y_m = 20.0;
+  std::string Check() const;
+};
+
+enum class RangeStatus {
+  kOk,
+  kParallelRays,  // zero disparity: at infinity
+  kBehindRig,     // negative disparity
+  kRoadSurface,   // the window lies on the ground (4.3.2)
+  kOutsideWorld,  // outside the world limits (A.4)
+};
+const char* RangeStatusName(RangeStatus status);
+
+struct RangedWindow {
+  RangeStatus status = RangeStatus::kOk;
+  Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // window centre, thesis frame
+  double width_m = 0, height_m = 0;                      // the window's size at that range
+  bool ok() const { return status == RangeStatus::kOk; }
+};
+
+// Maps one right-image window (pixels, [x, y, w, h]) at a disparity (pixels
+// of the matched images) into the world. The window covers pixel centres
+// x .. x + w - 1, so its edges are at x - 1/2 and x + w - 1/2.
+RangedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
+                       double disparity_px, const DepthMappingOptions& options);
+
+}  // namespace raven

@@ -1,0 +1,5 @@
+raven_add_test(raven_match_test
+  SRCS
+    feature_group_correspondence_test.cc
+  LINK_LIBS raven_match opencv_imgproc
+)

@@ -1,0 +1,76 @@
+#include "raven/range/depth_mapping.h"
+
+#include <cmath>
+#include <numbers>
+
+#include <gtest/gtest.h>
+
+namespace raven {
+namespace {
+
+constexpr double kDeg = std::numbers::pi / 180.0;
+
+Rig ThesisRig() {
+  Rig rig;  // 160x120, 57x41 degrees, 0.5 m baseline
+  rig.camera_height_m = 1.5;
+  return rig;
+}
+
+double Fx(const Rig& rig) { return 0.5 * rig.image_width / std::tan(0.5 * rig.hfov_deg * kDeg); }
+double Fy(const Rig& rig) { return 0.5 * rig.image_height / std::tan(0.5 * rig.vfov_deg * kDeg); }
+
+TEST(DepthMapping, WindowCentreAndSizeAtItsRange) {
+  const Rig rig = ThesisRig();
+  const ViewAngleStereo geometry(rig);
+  const double d = 3.7;
+  const cv::Rect2d window(70, 30, 9, 6);
+  const RangedWindow r = MapWindow(geometry, window, d, DepthMappingOptions{});
+  ASSERT_TRUE(r.ok()) << RangeStatusName(r.status);
+  const double z = Fx(rig) * rig.baseline_m / d;
+  EXPECT_NEAR(r.position_m.z(), z, 1e-9);
+  // Pinhole: size = pixels * z / f (the ideal view-angle model is one).
+  EXPECT_NEAR(r.width_m, 9 * z / Fx(rig), 1e-9);
+  EXPECT_NEAR(r.height_m, 6 * z / Fy(rig), 1e-9);
+  const double cx = 0.5 * (rig.image_width - 1), cy = 0.5 * (rig.image_height - 1);
+  EXPECT_NEAR(r.position_m.x(), (74 - cx) * z / Fx(rig), 1e-9);
+  EXPECT_NEAR(r.position_m.y(), -(32.5 - cy) * z / Fy(rig), 1e-9);
+}
+
+TEST(DepthMapping, RoadMarkingsAreRejected) {
+  const Rig rig = ThesisRig();
+  const ViewAngleStereo geometry(rig);
+  // A flat window on the ground 10 m ahead: rows below the horizon.
+  const double z = 10.0, d = Fx(rig) * rig.baseline_m / z;
+  const double cy = 0.5 * (rig.image_height - 1);
+  const double ground_row = cy + 1.5 * Fy(rig) / z;  // y = -1.5 m
+  const cv::Rect2d marking(60, ground_row - 1, 20, 2);
+  EXPECT_EQ(MapWindow(geometry, marking, d, DepthMappingOptions{}).status, RangeStatus::kRoadSurface);
+  // The same window without a known camera height is kept.
+  Rig unknown = rig;
+  unknown.camera_height_m.reset();
+  const ViewAngleStereo no_height(unknown);
+  EXPECT_TRUE(MapWindow(no_height, marking, d, DepthMappingOptions{}).ok());
+  // A sign 2 m up is not road surface.
+  const cv::Rect2d sign(60, cy - 0.6 * Fy(rig) / z - 3, 6, 6);
+  EXPECT_TRUE(MapWindow(geometry, sign, d, DepthMappingOptions{}).ok());
+}
+
+TEST(DepthMapping, NamedEdgeCases) {
+  const ViewAngleStereo geometry(ThesisRig());
+  const cv::Rect2d window(70, 30, 9, 6);
+  EXPECT_EQ(MapWindow(geometry, window, 0.0, {}).status, RangeStatus::kParallelRays);
+  EXPECT_EQ(MapWindow(geometry, window, -1.0, {}).status, RangeStatus::kBehindRig);
+  DepthMappingOptions near_limit;
+  near_limit.max_z_m = 20;
+  EXPECT_EQ(MapWindow(geometry, window, 1.0, near_limit).status, RangeStatus::kOutsideWorld);
+  EXPECT_EQ(MapWindow(geometry, window, 500.0, {}).status, RangeStatus::kOutsideWorld);
+}
+
+TEST(DepthMapping, OptionsCheckNamesTheField) {
+  DepthMappingOptions o;
+  o.max_z_m = 0.1;
+  EXPECT_NE(o.Check().find("max_z_m"), std::string::npos);
+}
+
+}  // namespace
+}  // namespace raven
