@@ -4,6 +4,6 @@ add_executable(raven
   cmd_simulate.cc
   cmd_eval.cc
 )
-target_link_libraries(raven PRIVATE raven_io CLI11::CLI11 Threads::Threads)
+target_link_libraries(raven PRIVATE raven_io raven_eval raven_sim CLI11::CLI11 Threads::Threads)
 set_target_properties(raven PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 raven_apply_flags(raven)
