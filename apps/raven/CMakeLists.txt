@@ -1,9 +1,10 @@
 # build/raven: one program, git-style subcommands (CONTRACT.md).
 add_executable(raven
   main.cc
+  cmd_run.cc
   cmd_simulate.cc
   cmd_eval.cc
 )
-target_link_libraries(raven PRIVATE raven_io raven_eval raven_sim CLI11::CLI11 Threads::Threads)
+target_link_libraries(raven PRIVATE raven_io raven_eval raven_sim raven_pipeline CLI11::CLI11 Threads::Threads)
 set_target_properties(raven PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 raven_apply_flags(raven)

@@ -19,6 +19,8 @@ struct Command {
 
 // raven simulate --scenario NAME --out DIR ...   (apps/raven/cmd_simulate.cc)
 Command AddSimulateCommand(CLI::App& root);
+// raven run --sequence DIR | --left SRC --right SRC --rig RIG ...   (cmd_run.cc)
+Command AddRunCommand(CLI::App& root);
 // raven eval --truth T --detections D [--detections D2] --out REPORT_DIR   (cmd_eval.cc)
 Command AddEvalCommand(CLI::App& root);
 

@@ -23,6 +23,7 @@ int main(int argc, char** argv) {
   app.footer("Exit status: 0 success, 1 failure (one line on stderr), 2 bad usage.");
 
   std::vector<raven::cli::Command> commands;
+  commands.push_back(raven::cli::AddRunCommand(app));
   commands.push_back(raven::cli::AddSimulateCommand(app));
   commands.push_back(raven::cli::AddEvalCommand(app));
 

@@ -2,6 +2,7 @@
 raven_add_library(raven_core
   SRCS
     rig.cc
+    supplementary_gray.cc
     view_angle_model.cc
     stereo_geometry.cc
   PUBLIC_LINK_LIBS

@@ -17,6 +17,9 @@ namespace raven {
 //   1 = same, 2 = lighter   (81 classes, Figure A.3).
 // kNoFeature marks pixels that are not features (the homogeneous class 40
 // and the eight horizontal-only classes are never features: 72 valid).
+// contrast_class.h has the helpers: ContrastClassOf, DigitsOfContrastClass,
+// IsValidContrastClass and the table of the 72 valid classes;
+// contrast_features.h the extraction that fills a FeatureSet.
 using ContrastClass = uint8_t;
 inline constexpr ContrastClass kNoFeature = 255;
 inline constexpr int kNumContrastClasses = 81;

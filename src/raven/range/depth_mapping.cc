@@ -25,9 +25,9 @@ const char* RangeStatusName(RangeStatus status) {
   return "unknown";
 }
 
-RangedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
+MappedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
                        double disparity_px, const DepthMappingOptions& options) {
-  RangedWindow result;
+  MappedWindow result;
   const double u_centre = window.x + 0.5 * (window.width - 1.0);
   const double v_centre = window.y + 0.5 * (window.height - 1.0);
   const Triangulation centre = geometry.Triangulate(u_centre, v_centre, disparity_px);

@@ -39,7 +39,7 @@ enum class RangeStatus {
 };
 const char* RangeStatusName(RangeStatus status);
 
-struct RangedWindow {
+struct MappedWindow {
   RangeStatus status = RangeStatus::kOk;
   Eigen::Vector3d position_m = Eigen::Vector3d::Zero();  // window centre, thesis frame
   double width_m = 0, height_m = 0;                      // the window's size at that range
@@ -49,7 +49,7 @@ struct RangedWindow {
 // Maps one right-image window (pixels, [x, y, w, h]) at a disparity (pixels
 // of the matched images) into the world. The window covers pixel centres
 // x .. x + w - 1, so its edges are at x - 1/2 and x + w - 1/2.
-RangedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
+MappedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
                        double disparity_px, const DepthMappingOptions& options);
 
 }  // namespace raven

@@ -9,7 +9,6 @@ raven_add_library(raven_source
     image_header.cc
     source_internal.cc
     stereo_source.cc
-    supplementary_gray.cc
   PUBLIC_LINK_LIBS
     raven_io opencv_core opencv_imgproc opencv_imgcodecs opencv_videoio
 )

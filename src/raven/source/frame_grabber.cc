@@ -11,7 +11,7 @@
 #include <opencv2/videoio/registry.hpp>
 
 #include "raven/source/source_internal.h"
-#include "raven/source/supplementary_gray.h"
+#include "raven/core/supplementary_gray.h"
 
 namespace raven {
 namespace {

@@ -13,7 +13,7 @@
 
 #include "raven/source/image_header.h"
 #include "raven/source/source_internal.h"
-#include "raven/source/supplementary_gray.h"
+#include "raven/core/supplementary_gray.h"
 
 namespace raven {
 namespace {

@@ -41,7 +41,7 @@ struct StereoFrame {
   cv::Mat left, right;  // CV_8UC3, BGR (OpenCV order), same size
   // Supplementary grayscale images (thesis 3.3: "the left image is averaged
   // across its color planes"): CV_8UC1, (B + G + R) / 3 rounded to nearest;
-  // see supplementary_gray.h.
+  // see raven/core/supplementary_gray.h.
   cv::Mat left_gray, right_gray;
   // Where the images came from: the file name ("000012.png") for folders,
   // "FILE#FRAME" for video files ("left.avi#12"), "cam:N#GRAB" for cameras

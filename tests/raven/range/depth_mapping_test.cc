@@ -24,7 +24,7 @@ TEST(DepthMapping, WindowCentreAndSizeAtItsRange) {
   const ViewAngleStereo geometry(rig);
   const double d = 3.7;
   const cv::Rect2d window(70, 30, 9, 6);
-  const RangedWindow r = MapWindow(geometry, window, d, DepthMappingOptions{});
+  const MappedWindow r = MapWindow(geometry, window, d, DepthMappingOptions{});
   ASSERT_TRUE(r.ok()) << RangeStatusName(r.status);
   const double z = Fx(rig) * rig.baseline_m / d;
   EXPECT_NEAR(r.position_m.z(), z, 1e-9);

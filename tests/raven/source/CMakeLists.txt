@@ -4,7 +4,6 @@ raven_add_test(raven_source_test
     image_folder_source_test.cc
     image_header_test.cc
     stereo_source_test.cc
-    supplementary_gray_test.cc
     video_source_test.cc
   LINK_LIBS raven_source
 )

@@ -20,7 +20,7 @@
 
 #include "raven/source/frame_grabber.h"
 #include "raven/source/stereo_source.h"
-#include "raven/source/supplementary_gray.h"
+#include "raven/core/supplementary_gray.h"
 
 namespace raven {
 namespace {

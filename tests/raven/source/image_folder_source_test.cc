@@ -11,7 +11,7 @@
 
 #include "../testing/temp_dir.h"
 #include "raven/source/stereo_source.h"
-#include "raven/source/supplementary_gray.h"
+#include "raven/core/supplementary_gray.h"
 #include "source_test_util.h"
 
 namespace raven {

@@ -1,4 +1,4 @@
-#include "raven/source/supplementary_gray.h"
+#include "raven/core/supplementary_gray.h"
 
 #include <cmath>
 #include <stdexcept>
@@ -56,10 +56,11 @@ void SupplementaryGray(const cv::Mat& bgr, cv::Mat& gray) {
   CheckInput(bgr, gray, "SupplementaryGray");
   gray.create(bgr.size(), CV_8UC1);
   CheckNoOverlap(bgr, gray, "SupplementaryGray");
-  const int cols = bgr.cols;
-  for (int y = 0; y < bgr.rows; ++y) {
-    const uint8_t* src = bgr.ptr<uint8_t>(y);
-    uint8_t* dst = gray.ptr<uint8_t>(y);
+  for (int y = 0; y < bgr.rows; ++y) SupplementaryGrayRow(bgr.ptr<uint8_t>(y), gray.ptr<uint8_t>(y), bgr.cols);
+}
+
+void SupplementaryGrayRow(const uint8_t* src, uint8_t* dst, int cols) {
+  {
     int x = 0;
 #if CV_SIMD128
     // 16 pixels per step: deinterleave B, G, R; widen to 16 bits (the sum

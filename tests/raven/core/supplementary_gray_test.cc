@@ -1,4 +1,4 @@
-#include "raven/source/supplementary_gray.h"
+#include "raven/core/supplementary_gray.h"
 
 #include <cmath>
 #include <random>

@@ -13,7 +13,19 @@
 
 #include <opencv2/core.hpp>
 
+#include <cstdint>
+
 namespace raven {
+
+// (B + G + R + 1) / 3 of one pixel: the definition every function below
+// implements.
+constexpr uint8_t SupplementaryGrayOf(int b, int g, int r) {
+  return static_cast<uint8_t>((b + g + r + 1) / 3);
+}
+
+// One row: cols BGR pixels at bgr -> cols gray values at gray (the fast
+// kernel, for stages that stream an image row by row).
+void SupplementaryGrayRow(const uint8_t* bgr, uint8_t* gray, int cols);
 
 // Plain reference implementation, one pixel at a time; kept to test the
 // fast one against (STYLE.md "Hot loops"). bgr: non-empty CV_8UC3, any

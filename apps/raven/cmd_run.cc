@@ -1,0 +1,180 @@
+// raven run: the RavenVision pipeline over a sequence folder, two image
+// folders, two video files or two cameras; detections as JSON lines
+// (CONTRACT "Detections"), optionally an annotated video. A thin layer over
+// raven::RunPipeline.
+#include <cstdio>
+#include <filesystem>
+#include <iostream>
+#include <memory>
+#include <string>
+
+#include "commands.h"
+#include "raven/io/rig_file.h"
+#include "raven/pipeline/runner.h"
+#include "raven/source/stereo_source.h"
+
+namespace raven::cli {
+namespace {
+
+struct RunFlags {
+  std::string sequence, left, right, rig;
+  std::string pipeline = "raven";
+  std::string out, video;
+  int64_t max_frames = -1;
+  bool timings = false, quiet = false;
+  std::string scheme = "blurred-half";
+  std::string merge = "union";
+  std::string subpixel = "interpolated";
+  bool no_fuse = false;
+  double min_range_m = 2.0;
+  double max_error = 18.0;
+  double max_uniqueness = 0.85;
+};
+
+OverlapMerge ParseMerge(const std::string& s) {
+  if (s == "union") return OverlapMerge::kUnion;
+  if (s == "keep-largest") return OverlapMerge::kKeepLargest;
+  return OverlapMerge::kNone;
+}
+
+SubpixelFit ParseSubpixel(const std::string& s) {
+  if (s == "none") return SubpixelFit::kNone;
+  if (s == "parabola") return SubpixelFit::kParabola;
+  if (s == "equiangular") return SubpixelFit::kEquiangular;
+  return SubpixelFit::kInterpolated;
+}
+
+}  // namespace
+
+Command AddRunCommand(CLI::App& root) {
+  auto flags = std::make_shared<RunFlags>();
+  Command c;
+  CLI::App* app = root.add_subcommand(
+      "run",
+      "Find, range and size the objects in front of the rig, frame by frame (thesis Figure 3.1):\n"
+      "contrast features of the right image -> histogram zooming into object windows ->\n"
+      "feature group correspondence against the left image (colour cross optimisation) ->\n"
+      "depth mapping. Input: --sequence DIR (CONTRACT sequence folder, rig.yml inside), or\n"
+      "--left SRC --right SRC --rig RIG.yml with SRC an image folder, a video file or cam:N.");
+  c.app = app;
+  app->footer(
+      "Output: one JSON line per processed frame (CONTRACT 'Detections'), flushed as written:\n"
+      "  {\"frame\": 0, \"latency_ms\": 0.31, \"objects\": [{\"bbox\": [x, y, w, h], "
+      "\"disparity_px\": d,\n   \"position_m\": [x, y, z], \"size_m\": [w, h], \"label\": null, ...}]}\n"
+      "Boxes in right-image pixels; positions in the thesis frame (right camera origin, x right,\n"
+      "y up, z forward, metres). Skipped pairs (missing partner, corrupt file, size mismatch)\n"
+      "are reported on stderr and have no line.\n"
+      "Example: raven simulate --scenario raven --out seq && raven run --sequence seq --out det.jsonl");
+
+  auto* sequence = app->add_option("--sequence", flags->sequence,
+                                   "Sequence folder DIR: DIR/rig.yml, DIR/left/*.png, DIR/right/*.png")
+                       ->check(CLI::ExistingDirectory);
+  auto* left = app->add_option("--left", flags->left, "Left source: image folder, video file or cam:N");
+  auto* right = app->add_option("--right", flags->right, "Right source: same kind as --left");
+  auto* rig = app->add_option("--rig", flags->rig,
+                              "Rig file (rig.yml, CONTRACT); required with --left/--right, "
+                              "overrides DIR/rig.yml with --sequence")
+                  ->check(CLI::ExistingFile);
+  sequence->excludes(left)->excludes(right);
+  left->needs(right)->needs(rig);
+  right->needs(left);
+  app->add_option("--pipeline", flags->pipeline, "Pipeline: raven (default)")
+      ->check(CLI::IsMember({"raven"}));
+  app->add_option("--out", flags->out, "Detections JSON-lines file to write");
+  app->add_option("--video", flags->video,
+                  "Annotated video to write (.mp4, mp4v codec; .avi for MJPG): the right image, "
+                  "object windows and ranges");
+  app->add_option("--max-frames", flags->max_frames, "Stop after N processed frames (default: all)")
+      ->check(CLI::PositiveNumber);
+  app->add_flag("--timings", flags->timings,
+                "Add per-stage timings (\"timings_ms\") to every detections line");
+  app->add_flag("--quiet", flags->quiet, "No progress or summary on stderr");
+  // Pipeline choices (each thesis scheme selectable, defaults chosen by measurement).
+  app->add_option("--features", flags->scheme,
+                  "Contrast feature scheme (Figure 4.2): full | colour | half | blurred-half "
+                  "(default blurred-half, the thesis's choice)")
+      ->check(CLI::IsMember({"full", "colour", "color", "half", "blurred-half"}));
+  app->add_option("--merge", flags->merge,
+                  "Overlapping zoom windows: union (3.5, default) | keep-largest (4.5.1) | none")
+      ->check(CLI::IsMember({"union", "keep-largest", "none"}));
+  app->add_flag("--no-fuse", flags->no_fuse,
+                "Do not fuse corresponded windows at about the same place and range (4.3.3)");
+  app->add_option("--subpixel", flags->subpixel,
+                  "Subpixel disparity: none (thesis) | parabola | equiangular | interpolated "
+                  "(default)")
+      ->check(CLI::IsMember({"none", "parabola", "equiangular", "interpolated"}));
+  app->add_option("--min-range-m", flags->min_range_m,
+                  "Nearest range searched, metres: bounds the disparity search (default 2)")
+      ->check(CLI::Range(0.1, 1000.0));
+  app->add_option("--max-error", flags->max_error,
+                  "Largest mean colour distance (eq. 3-1) accepted for a window match (default 18)")
+      ->check(CLI::Range(0.1, 442.0));
+  app->add_option("--max-uniqueness", flags->max_uniqueness,
+                  "Largest best/rival error ratio accepted (0 unique .. 1 ambiguous; default 0.85)")
+      ->check(CLI::Range(0.01, 1.0));
+
+  c.run = [=]() -> int {
+    const RunFlags& f = *flags;
+    if (f.sequence.empty() && f.left.empty())
+      throw CLI::RequiredError("--sequence or --left/--right/--rig");
+    std::string rig_path = f.rig;
+    if (!f.sequence.empty() && rig_path.empty()) rig_path = f.sequence + "/rig.yml";
+    const Rig rig_model = ReadRigFile(rig_path);
+
+    SourceOptions source_options;
+    source_options.expected_size = cv::Size(rig_model.image_width, rig_model.image_height);
+    std::unique_ptr<StereoSource> source =
+        f.sequence.empty() ? OpenStereoSource(f.left, f.right, source_options)
+                           : OpenSequenceFolder(f.sequence, source_options);
+
+    RavenPipelineOptions options;
+    options.features.scheme = *ParseContrastScheme(f.scheme);
+    options.zoom_for_width = true;
+    options.min_range_m = f.min_range_m;
+    options.fuse_by_range = !f.no_fuse;
+    options.correspondence.subpixel = ParseSubpixel(f.subpixel);
+    options.correspondence.max_error = f.max_error;
+    options.correspondence.max_uniqueness_ratio = f.max_uniqueness;
+    options.zoom.merge = ParseMerge(f.merge);
+    RavenPipeline configured(rig_model, options);
+
+    RunOptions run;
+    run.detections_path = f.out;
+    run.video_path = f.video;
+    run.max_frames = f.max_frames;
+    run.stage_timings = f.timings;
+    const bool show_progress = !f.quiet;
+    RunProgress progress;
+    if (show_progress) {
+      progress = [](int64_t done, std::optional<int64_t> total) {
+        if (total && *total > 0) {
+          const int64_t step = std::max<int64_t>(1, *total / 10);
+          if (done % step == 0 || done == *total)
+            std::cerr << "frame " << done << "/" << *total << "\n";
+        } else if (done % 100 == 0) {
+          std::cerr << "frame " << done << "\n";
+        }
+      };
+    }
+    RunWarning warning = [&](const std::string& line) {
+      if (!f.quiet) std::cerr << "raven run: warning: " << line << "\n";
+    };
+    std::cerr.flush();
+    const RunSummary s = RunPipeline(*source, configured, run, progress, warning);
+    if (!s.end_reason.empty()) std::cerr << "raven run: source ended early: " << s.end_reason << "\n";
+    if (!f.quiet) {
+      std::fprintf(stderr,
+                   "raven run: %lld frames processed, %lld skipped, %lld detections; latency "
+                   "median %.3f ms, p95 %.3f ms (features %.3f, zoom %.3f, correspondence %.3f, "
+                   "depth %.3f ms mean)\n",
+                   static_cast<long long>(s.frames_processed), static_cast<long long>(s.frames_skipped),
+                   static_cast<long long>(s.detections), s.latency_ms_median, s.latency_ms_p95,
+                   s.stage_ms_mean.features_ms, s.stage_ms_mean.zoom_ms,
+                   s.stage_ms_mean.correspondence_ms, s.stage_ms_mean.depth_ms);
+    }
+    return s.frames_processed > 0 ? 0 : 1;
+  };
+  return c;
+}
+
+}  // namespace raven::cli

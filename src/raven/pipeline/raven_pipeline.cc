@@ -1,0 +1,160 @@
+#include "raven/pipeline/raven_pipeline.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+namespace raven {
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double MsSince(Clock::time_point start) {
+  return std::chrono::duration<double, std::milli>(Clock::now() - start).count();
+}
+
+}  // namespace
+
+std::string RavenPipelineOptions::Check() const {
+  if (std::string e = features.Check(); !e.empty()) return "features." + e;
+  if (!zoom_for_width)
+    if (std::string e = zoom.Check(); !e.empty()) return "zoom." + e;
+  if (std::string e = correspondence.Check(); !e.empty()) return "correspondence." + e;
+  if (!(min_range_m > 0)) return "min_range_m: must be > 0";
+  if (!fuse_for_width)
+    if (std::string e = fuse.Check(); !e.empty()) return "fuse." + e;
+  if (std::string e = depth.Check(); !e.empty()) return "depth." + e;
+  return {};
+}
+
+double RigFocalLengthPx(const Rig& rig) {
+  if (rig.calibration) return rig.calibration->M2.at<double>(0, 0);
+  return 0.5 * rig.image_width / std::tan(0.5 * rig.hfov_deg * std::numbers::pi / 180.0);
+}
+
+RavenPipeline::RavenPipeline(const Rig& rig, const RavenPipelineOptions& options)
+    : rig_(rig), options_(options) {
+  if (const std::string e = rig.Check(); !e.empty()) throw std::invalid_argument("rig: " + e);
+  if (const std::string e = options.Check(); !e.empty())
+    throw std::invalid_argument("pipeline options: " + e);
+  geometry_ = MakeStereoGeometry(rig);
+  if (options_.zoom_for_width) {
+    // Scale the size-dependent fields; keep the caller's choice of methods.
+    HistogramZoomOptions scaled = HistogramZoomOptions::ForImageWidth(rig.image_width);
+    scaled.merge = options_.zoom.merge;
+    scaled.shrink = options_.zoom.shrink;
+    scaled.offset_grid = options_.zoom.offset_grid;
+    scaled.keep_trace = options_.zoom.keep_trace;
+    options_.zoom = scaled;
+  }
+  if (options_.fuse_for_width) options_.fuse = FuseOptions::ForImageWidth(rig.image_width);
+  // Disparity search bound from the nearest range of interest.
+  const double max_disparity = RigFocalLengthPx(rig) * rig.baseline_m / options_.min_range_m;
+  if (options_.correspondence.max_disparity_px < 0 ||
+      options_.correspondence.max_disparity_px > max_disparity) {
+    options_.correspondence.max_disparity_px = static_cast<int>(std::ceil(max_disparity));
+  }
+}
+
+void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
+                            PipelineFrameResult& result) {
+  const Clock::time_point start = Clock::now();
+  if (left.type() != CV_8UC3 || right.type() != CV_8UC3)
+    throw std::invalid_argument("RavenPipeline: images must be CV_8UC3");
+  if (left.cols != rig_.image_width || left.rows != rig_.image_height || left.size() != right.size())
+    throw std::invalid_argument("RavenPipeline: images are " + std::to_string(left.cols) + "x" +
+                                std::to_string(left.rows) + ", the rig expects " +
+                                std::to_string(rig_.image_width) + "x" +
+                                std::to_string(rig_.image_height));
+  result.detections.clear();
+  result.counts = PipelineCounts{};
+  StageTimings& t = result.timings;
+  t = StageTimings{};
+
+  // Rectification only for the OpenCV path; the view-angle model works on
+  // the raw images (3.7).
+  Clock::time_point stage = Clock::now();
+  if (geometry_->NeedsRectification()) {
+    geometry_->Rectify(left, right, left_rectified_, right_rectified_);
+    left_used_ = &left_rectified_;
+    right_used_ = &right_rectified_;
+  } else {
+    left_used_ = &left;
+    right_used_ = &right;
+  }
+  t.rectify_ms = MsSince(stage);
+
+  stage = Clock::now();
+  const ContrastResult contrast =
+      ExtractContrastFeatures(*right_used_, options_.features, features_, contrast_workspace_);
+  result.counts.features = contrast.feature_count;
+  t.features_ms = MsSince(stage);
+
+  stage = Clock::now();
+  HistogramZoom(features_, right_used_->size(), options_.zoom, zoom_workspace_, zoom_);
+  window_rects_.clear();
+  for (const ZoomWindow& w : zoom_.windows) window_rects_.push_back(w.rect);
+  result.counts.windows = static_cast<int>(window_rects_.size());
+  t.zoom_ms = MsSince(stage);
+
+  stage = Clock::now();
+  CorrespondWindows(*left_used_, *right_used_, window_rects_, options_.correspondence,
+                    correspondences_, correspondence_workspace_);
+  ranged_in_.clear();
+  for (size_t i = 0; i < correspondences_.size(); ++i) {
+    const WindowCorrespondence& c = correspondences_[i];
+    switch (c.status) {
+      case CorrespondenceStatus::kAccepted: {
+        ++result.counts.corresponded;
+        RangedWindow r;
+        r.rect = window_rects_[i];
+        r.disparity_px = c.disparity_px;
+        r.index = static_cast<int>(i);
+        r.member_area_px = r.rect.area();
+        ranged_in_.push_back(r);
+        break;
+      }
+      case CorrespondenceStatus::kErrorTooHigh: ++result.counts.rejected_error; break;
+      case CorrespondenceStatus::kAmbiguous: ++result.counts.rejected_ambiguous; break;
+      case CorrespondenceStatus::kNoRoom: ++result.counts.rejected_no_room; break;
+    }
+  }
+  if (options_.fuse_by_range) {
+    FuseWindowsByRange(ranged_in_, options_.fuse, ranged_out_);
+    result.counts.fused_away = static_cast<int>(ranged_in_.size() - ranged_out_.size());
+  } else {
+    ranged_out_ = ranged_in_;
+  }
+  t.correspondence_ms = MsSince(stage);
+
+  stage = Clock::now();
+  for (const RangedWindow& r : ranged_out_) {
+    const cv::Rect2d box(r.rect.x, r.rect.y, r.rect.width, r.rect.height);
+    const MappedWindow m = MapWindow(*geometry_, box, r.disparity_px, options_.depth);
+    switch (m.status) {
+      case RangeStatus::kOk: break;
+      case RangeStatus::kRoadSurface: ++result.counts.rejected_road; continue;
+      case RangeStatus::kOutsideWorld: ++result.counts.rejected_world; continue;
+      case RangeStatus::kParallelRays:
+      case RangeStatus::kBehindRig: ++result.counts.rejected_infinite; continue;
+    }
+    Detection d;
+    d.bbox = BoxPx{box.x, box.y, box.width, box.height};
+    d.disparity_px = r.disparity_px;
+    d.position_m = {m.position_m.x(), m.position_m.y(), m.position_m.z()};
+    d.size_m = {m.width_m, m.height_m};
+    // Score: how well the bands matched and how unique the match was; the
+    // representative member's correspondence for fused windows.
+    const WindowCorrespondence& c = correspondences_[r.index];
+    const double match_quality =
+        std::clamp(1.0 - c.error / options_.correspondence.max_error, 0.0, 1.0);
+    d.score = match_quality * (1.0 - 0.5 * c.uniqueness_ratio);
+    result.detections.push_back(std::move(d));
+  }
+  result.counts.detections = static_cast<int>(result.detections.size());
+  t.depth_ms = MsSince(stage);
+  t.total_ms = MsSince(start);
+}
+
+}  // namespace raven

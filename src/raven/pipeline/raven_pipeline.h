@@ -1,0 +1,116 @@
+// The RavenVision pipeline for one stereo pair (thesis Figure 3.1):
+// [rectify when the rig has an OpenCV calibration] -> contrast point
+// features of the right image (4.3.1) -> histogram zooming into object
+// windows (3.5) -> feature group correspondence against the left image
+// (3.6) -> [optional fusion of blocks at one place and range, 4.3.3] ->
+// depth mapping with road-surface and world-limit rejection (3.7, 4.3.2,
+// A.4) -> detections in the CONTRACT's form.
+//
+// A class because it owns the per-resolution buffers: once warm, Process()
+// does not allocate (STYLE "allocate once per resolution").
+#pragma once
+
+#include <chrono>
+#include <memory>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "raven/cluster/histogram_zoom.h"
+#include "raven/cluster/window_merge.h"
+#include "raven/core/rig.h"
+#include "raven/core/stereo_geometry.h"
+#include "raven/features/contrast_features.h"
+#include "raven/io/records.h"
+#include "raven/match/feature_group_correspondence.h"
+#include "raven/range/depth_mapping.h"
+
+namespace raven {
+
+struct RavenPipelineOptions {
+  ContrastOptions features;          // scheme (d), the thesis's choice
+  HistogramZoomOptions zoom;
+  // Scale zoom's size-dependent fields to the rig's width
+  // (HistogramZoomOptions::ForImageWidth), keeping merge, shrink, offset_grid
+  // and keep_trace as given.
+  bool zoom_for_width = true;
+  CorrespondenceOptions correspondence;
+  // Nearest range searched, metres: bounds the disparity search at
+  // f s / min_range_m (f the rig's focal length in pixels). The thesis's
+  // near limit from camera separation was 0.5 m; 2 m covers the drives'
+  // closest approach (3 m) with margin.
+  double min_range_m = 2.0;
+  // Fuse corresponded windows at about the same place and range (4.3.3's
+  // remedy for blocking), after correspondence.
+  bool fuse_by_range = true;
+  FuseOptions fuse;                  // set from the image width when fuse_for_width
+  bool fuse_for_width = true;
+  DepthMappingOptions depth;
+  std::string Check() const;
+};
+
+// Milliseconds spent in each stage of the last Process().
+struct StageTimings {
+  double rectify_ms = 0, features_ms = 0, zoom_ms = 0, correspondence_ms = 0, depth_ms = 0;
+  double total_ms = 0;
+};
+
+// Why windows did not become detections in the last Process().
+struct PipelineCounts {
+  int features = 0;
+  int windows = 0;            // after histogram zooming and merging
+  int corresponded = 0;       // accepted by correspondence
+  int rejected_error = 0, rejected_ambiguous = 0, rejected_no_room = 0;
+  int fused_away = 0;         // windows absorbed by range fusion
+  int rejected_road = 0, rejected_world = 0, rejected_infinite = 0;
+  int detections = 0;
+};
+
+struct PipelineFrameResult {
+  std::vector<Detection> detections;  // CONTRACT detection objects (label null)
+  StageTimings timings;
+  PipelineCounts counts;
+};
+
+class RavenPipeline {
+ public:
+  // Throws std::invalid_argument when the rig or the options are invalid.
+  RavenPipeline(const Rig& rig, const RavenPipelineOptions& options = {});
+
+  // left, right: raw camera images, CV_8UC3, the rig's size. `result` is
+  // overwritten, its capacity reused.
+  void Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result);
+
+  // The images the pipeline matched (rectified or the inputs) and the
+  // intermediate results of the last Process(), for annotation.
+  const cv::Mat& matched_left() const { return *left_used_; }
+  const cv::Mat& matched_right() const { return *right_used_; }
+  const FeatureSet& features() const { return features_; }
+  const HistogramZoomResult& zoom() const { return zoom_; }
+  const StereoGeometry& geometry() const { return *geometry_; }
+  const RavenPipelineOptions& options() const { return options_; }
+
+ private:
+  Rig rig_;
+  RavenPipelineOptions options_;
+  std::unique_ptr<StereoGeometry> geometry_;
+  // Buffers reused frame to frame.
+  cv::Mat left_rectified_, right_rectified_;
+  const cv::Mat* left_used_ = nullptr;
+  const cv::Mat* right_used_ = nullptr;
+  FeatureSet features_;
+  ContrastWorkspace contrast_workspace_;
+  HistogramZoomWorkspace zoom_workspace_;
+  HistogramZoomResult zoom_;
+  std::vector<cv::Rect> window_rects_;
+  std::vector<WindowCorrespondence> correspondences_;
+  CorrespondenceWorkspace correspondence_workspace_;
+  std::vector<RangedWindow> ranged_in_, ranged_out_;
+};
+
+// The rig's focal length in pixels along x, for disparity bounds:
+// (W/2) / tan(hfov/2), or M2's fx when calibrated.
+double RigFocalLengthPx(const Rig& rig);
+
+}  // namespace raven

@@ -1,0 +1,83 @@
+// "Allocate once per resolution, not per frame" (STYLE.md), checked by
+// counting every operator new of this test binary while a warm workspace
+// processes frames. (cv::Mat buffers come from cv::fastMalloc, not operator
+// new: WorkspaceIsReusedWithoutReallocation checks those by pointer.)
+#include <gtest/gtest.h>
+
+#include <atomic>
+#include <cstdlib>
+#include <functional>
+#include <new>
+
+#include "raven/cluster/histogram_zoom.h"
+#include "synthetic_scene.h"
+
+namespace {
+
+std::atomic<bool> g_counting{false};
+std::atomic<long> g_allocations{0};
+
+}  // namespace
+
+// Replacements for the whole test binary; they count only while asked to.
+void* operator new(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+
+namespace raven {
+namespace {
+
+long AllocationsDuring(const std::function<void()>& work) {
+  g_allocations = 0;
+  g_counting = true;
+  work();
+  g_counting = false;
+  return g_allocations.load();
+}
+
+TEST(HistogramZoomAllocation, AWarmWorkspaceAllocatesNothingPerFrame) {
+  const cv::Size size(160, 120);
+  std::vector<testing::SyntheticScene> frames;
+  for (uint32_t seed = 1; seed <= 8; ++seed) frames.push_back(testing::MakeRandomScene(size, seed));
+  for (const OverlapMerge merge :
+       {OverlapMerge::kUnion, OverlapMerge::kKeepLargest, OverlapMerge::kNone}) {
+    HistogramZoomOptions options;
+    options.merge = merge;
+    HistogramZoomWorkspace workspace;
+    HistogramZoomResult result;
+    for (const auto& f : frames) HistogramZoom(f.features, size, options, workspace, result);
+    int windows = 0;
+    const long allocations = AllocationsDuring([&] {
+      for (int pass = 0; pass < 2; ++pass)
+        for (const auto& f : frames) {
+          HistogramZoom(f.features, size, options, workspace, result);
+          windows += static_cast<int>(result.windows.size());
+        }
+    });
+    EXPECT_EQ(allocations, 0) << OverlapMergeName(merge);
+    EXPECT_GT(windows, 0);
+  }
+  // The counter works: the convenience overload allocates its workspace.
+  EXPECT_GT(
+      AllocationsDuring([&] { HistogramZoom(frames[0].features, size, HistogramZoomOptions{}); }),
+      0);
+}
+
+TEST(FuseWindowsByRangeAllocation, NothingWhenTheOutputHasCapacity) {
+  std::vector<RangedWindow> in(6), out;
+  for (int i = 0; i < 6; ++i) {
+    in[i].rect = cv::Rect(10 * i, 0, 10, 10);
+    in[i].disparity_px = i < 3 ? 5.0 : 9.0;
+  }
+  FuseWindowsByRange(in, FuseOptions{}, out);  // warm: out gets capacity
+  int fusions = 0;
+  EXPECT_EQ(AllocationsDuring([&] { fusions = FuseWindowsByRange(in, FuseOptions{}, out); }), 0);
+  EXPECT_EQ(fusions, 4);
+}
+
+}  // namespace
+}  // namespace raven

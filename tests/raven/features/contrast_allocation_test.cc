@@ -1,0 +1,62 @@
+// "Allocate once per resolution, not per frame" (STYLE.md): a warm call of
+// ExtractContrastFeatures must not touch the heap. cv::Mat buffers come from
+// cv::fastMalloc, whose reuse the pointer checks in contrast_features_test.cc
+// cover; this file counts operator new (std::vector and everything else).
+#include <atomic>
+#include <cstdlib>
+#include <new>
+
+#include <gtest/gtest.h>
+
+#include "feature_test_images.h"
+#include "raven/features/contrast_features.h"
+
+namespace {
+std::atomic<long> g_allocations{0};
+std::atomic<bool> g_counting{false};
+}  // namespace
+
+// Replaceable global allocation functions (counting only while enabled).
+void* operator new(std::size_t size) {
+  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
+  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
+  throw std::bad_alloc();
+}
+void* operator new[](std::size_t size) { return ::operator new(size); }
+void operator delete(void* p) noexcept { std::free(p); }
+void operator delete[](void* p) noexcept { std::free(p); }
+void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+
+namespace raven {
+namespace {
+
+TEST(ContrastAllocationTest, AWarmCallDoesNotAllocate) {
+  const cv::Mat first = test::RealisticImage({320, 240}, 1);
+  const cv::Mat second = test::RealisticImage({320, 240}, 2);
+  for (ContrastScheme scheme : {ContrastScheme::kFullContrast, ContrastScheme::kColourContrast,
+                                ContrastScheme::kHalfContrast, ContrastScheme::kBlurredHalfContrast}) {
+    ContrastOptions options;
+    options.scheme = scheme;
+    options.compute_class_histogram = true;
+    FeatureSet out;
+    ContrastWorkspace ws;
+    // Warm up on both frames so that the point vector has room for the
+    // larger of the two.
+    ExtractContrastFeatures(first, options, out, ws);
+    ExtractContrastFeatures(second, options, out, ws);
+    const uint8_t* classes = out.classes.data;
+    g_allocations = 0;
+    g_counting = true;
+    const ContrastResult a = ExtractContrastFeatures(first, options, out, ws);
+    const ContrastResult b = ExtractContrastFeatures(second, options, out, ws);
+    g_counting = false;
+    EXPECT_EQ(g_allocations.load(), 0) << ContrastSchemeName(scheme);
+    EXPECT_EQ(out.classes.data, classes);
+    EXPECT_GT(a.feature_count, 0);
+    EXPECT_GT(b.feature_count, 0);
+  }
+}
+
+}  // namespace
+}  // namespace raven
