@@ -2,6 +2,7 @@
 add_executable(raven
   main.cc
   cmd_run.cc
+  cmd_demo.cc
   cmd_simulate.cc
   cmd_eval.cc
 )

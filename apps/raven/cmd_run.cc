@@ -2,6 +2,8 @@
 // folders, two video files or two cameras; detections as JSON lines
 // (CONTRACT "Detections"), optionally an annotated video. A thin layer over
 // raven::RunPipeline.
+#include <algorithm>
+#include <cmath>
 #include <cstdio>
 #include <filesystem>
 #include <iostream>
@@ -23,12 +25,15 @@ struct RunFlags {
   int64_t max_frames = -1;
   bool timings = false, quiet = false;
   std::string scheme = "blurred-half";
-  std::string merge = "union";
+  std::string merge = "none";
   std::string subpixel = "interpolated";
-  bool no_fuse = false;
+  bool fuse = false;
   double min_range_m = 2.0;
-  double max_error = 18.0;
+  double max_error = 40.0;
   double max_uniqueness = 0.85;
+  int bin_px = 0;
+  int features_threshold = 8;
+  double bin_threshold = -1;
 };
 
 OverlapMerge ParseMerge(const std::string& s) {
@@ -95,10 +100,11 @@ Command AddRunCommand(CLI::App& root) {
                   "(default blurred-half, the thesis's choice)")
       ->check(CLI::IsMember({"full", "colour", "color", "half", "blurred-half"}));
   app->add_option("--merge", flags->merge,
-                  "Overlapping zoom windows: union (3.5, default) | keep-largest (4.5.1) | none")
+                  "Overlapping zoom windows: union (3.5) | keep-largest (4.5.1) | none (default: on the raven drive confidence 0.05 union, 0.17 keep-largest, 0.32 none)")
       ->check(CLI::IsMember({"union", "keep-largest", "none"}));
-  app->add_flag("--no-fuse", flags->no_fuse,
-                "Do not fuse corresponded windows at about the same place and range (4.3.3)");
+  app->add_flag("--fuse", flags->fuse,
+                "Fuse corresponded windows at about the same place and range (4.3.3; off by "
+                "default, it lowered the confidence of detection on the raven drive)");
   app->add_option("--subpixel", flags->subpixel,
                   "Subpixel disparity: none (thesis) | parabola | equiangular | interpolated "
                   "(default)")
@@ -107,16 +113,26 @@ Command AddRunCommand(CLI::App& root) {
                   "Nearest range searched, metres: bounds the disparity search (default 2)")
       ->check(CLI::Range(0.1, 1000.0));
   app->add_option("--max-error", flags->max_error,
-                  "Largest mean colour distance (eq. 3-1) accepted for a window match (default 18)")
+                  "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")
       ->check(CLI::Range(0.1, 442.0));
   app->add_option("--max-uniqueness", flags->max_uniqueness,
                   "Largest best/rival error ratio accepted (0 unique .. 1 ambiguous; default 0.85)")
       ->check(CLI::Range(0.01, 1.0));
 
+  app->add_option("--bin-px", flags->bin_px,
+                  "Histogram zooming bin size, pixels (default: 6/160 of the image width)")
+      ->check(CLI::Range(2, 4096));
+  app->add_option("--bin-threshold", flags->bin_threshold,
+                  "Histogram zooming: features per pixel of bin side a bin needs (default 0.5)")
+      ->check(CLI::Range(0.01, 100.0));
+  app->add_option("--contrast-threshold", flags->features_threshold,
+                  "Contrast threshold T of the gray-level schemes, 8-bit levels (default 8)")
+      ->check(CLI::Range(0, 254));
+
   c.run = [=]() -> int {
     const RunFlags& f = *flags;
     if (f.sequence.empty() && f.left.empty())
-      throw CLI::RequiredError("--sequence or --left/--right/--rig");
+      throw CLI::RequiredError("an input (--sequence DIR, or --left SRC --right SRC --rig RIG.yml)");
     std::string rig_path = f.rig;
     if (!f.sequence.empty() && rig_path.empty()) rig_path = f.sequence + "/rig.yml";
     const Rig rig_model = ReadRigFile(rig_path);
@@ -129,12 +145,14 @@ Command AddRunCommand(CLI::App& root) {
 
     RavenPipelineOptions options;
     options.features.scheme = *ParseContrastScheme(f.scheme);
-    options.zoom_for_width = true;
     options.min_range_m = f.min_range_m;
-    options.fuse_by_range = !f.no_fuse;
+    options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);
     options.correspondence.max_error = f.max_error;
     options.correspondence.max_uniqueness_ratio = f.max_uniqueness;
+    options.features.contrast_threshold = f.features_threshold;
+    if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
+    if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);
     RavenPipeline configured(rig_model, options);
 

@@ -21,6 +21,8 @@ struct Command {
 Command AddSimulateCommand(CLI::App& root);
 // raven run --sequence DIR | --left SRC --right SRC --rig RIG ...   (cmd_run.cc)
 Command AddRunCommand(CLI::App& root);
+// raven demo [--out OUT] [--scenario NAME] [--frames N]: simulate + run + eval   (cmd_demo.cc)
+Command AddDemoCommand(CLI::App& root);
 // raven eval --truth T --detections D [--detections D2] --out REPORT_DIR   (cmd_eval.cc)
 Command AddEvalCommand(CLI::App& root);
 

@@ -24,6 +24,7 @@ int main(int argc, char** argv) {
 
   std::vector<raven::cli::Command> commands;
   commands.push_back(raven::cli::AddRunCommand(app));
+  commands.push_back(raven::cli::AddDemoCommand(app));
   commands.push_back(raven::cli::AddSimulateCommand(app));
   commands.push_back(raven::cli::AddEvalCommand(app));
 
@@ -45,6 +46,12 @@ int main(int argc, char** argv) {
     if (!command.app->parsed()) continue;
     try {
       return command.run();
+    } catch (const CLI::Error& e) {
+      // A usage problem only found after parsing (e.g. a required choice
+      // between flag groups): still a usage error, exit 2.
+      std::cerr << "raven " << command.app->get_name() << ": " << e.what() << " (see 'raven "
+                << command.app->get_name() << " --help')\n";
+      return 2;
     } catch (const std::exception& e) {
       std::cerr << "raven " << command.app->get_name() << ": " << e.what() << "\n";
       return 1;

@@ -24,10 +24,12 @@ namespace raven {
 
 struct CorrespondenceOptions {
   // Largest accepted mean colour distance (eq. 3-1, 8-bit units) at the best
-  // shift. Matched bands of one object differ by sensor noise (a few levels)
-  // and slight perspective; a wrong match against clutter typically costs
-  // tens of levels.
-  double max_error = 18.0;
+  // shift. Matched bands of one object differ by sensor noise, residual
+  // vertical misalignment and perspective. Measured on the `raven` drive
+  // (1.5 px vertical shift, 0.4 deg roll left uncorrected, noise 3 levels):
+  // 18 rejected most correct SUV matches (confidence 0.33), 40 kept them
+  // (0.52) with few extra phantoms (1.6 per frame against 1.1).
+  double max_error = 40.0;
   // Largest accepted ratio best error / best rival error (0 = unique, 1 =
   // ambiguous). Periodic structure (a fence, windows of a facade) has rivals
   // nearly as good as the best.

@@ -22,6 +22,7 @@ std::string RavenPipelineOptions::Check() const {
     if (std::string e = zoom.Check(); !e.empty()) return "zoom." + e;
   if (std::string e = correspondence.Check(); !e.empty()) return "correspondence." + e;
   if (!(min_range_m > 0)) return "min_range_m: must be > 0";
+  if (!(zoom_bin_fraction > 0 && zoom_bin_fraction <= 1)) return "zoom_bin_fraction: must be in (0, 1]";
   if (!fuse_for_width)
     if (std::string e = fuse.Check(); !e.empty()) return "fuse." + e;
   if (std::string e = depth.Check(); !e.empty()) return "depth." + e;
@@ -42,7 +43,12 @@ RavenPipeline::RavenPipeline(const Rig& rig, const RavenPipelineOptions& options
   if (options_.zoom_for_width) {
     // Scale the size-dependent fields; keep the caller's choice of methods.
     HistogramZoomOptions scaled = HistogramZoomOptions::ForImageWidth(rig.image_width);
+    scaled.bin_px = std::max(2, static_cast<int>(std::lround(options_.zoom_bin_fraction *
+                                                              rig.image_width)));
+    scaled.edge_band_px = std::min(scaled.edge_band_px, scaled.bin_px);
+    scaled.min_window_px = std::min(scaled.min_window_px, scaled.bin_px);
     scaled.merge = options_.zoom.merge;
+    scaled.bin_threshold_per_px = options_.zoom.bin_threshold_per_px;
     scaled.shrink = options_.zoom.shrink;
     scaled.offset_grid = options_.zoom.offset_grid;
     scaled.keep_trace = options_.zoom.keep_trace;

@@ -30,11 +30,24 @@ namespace raven {
 
 struct RavenPipelineOptions {
   ContrastOptions features;          // scheme (d), the thesis's choice
-  HistogramZoomOptions zoom;
+  // Overlapping windows are kept apart by default (OverlapMerge::kNone):
+  // measured on the `raven` drive, confidence of detection 0.05 with the
+  // thesis's union, 0.17 keeping the largest (4.5.1), 0.32 with none.
+  HistogramZoomOptions zoom = [] {
+    HistogramZoomOptions o;
+    o.merge = OverlapMerge::kNone;
+    return o;
+  }();
   // Scale zoom's size-dependent fields to the rig's width
   // (HistogramZoomOptions::ForImageWidth), keeping merge, shrink, offset_grid
   // and keep_trace as given.
   bool zoom_for_width = true;
+  // Bin size as a fraction of the image width when zoom_for_width. Measured
+  // on the `raven` drive (160x120, `raven eval`, merge none, fusion off):
+  // confidence of detection 0.17 with 16 px bins, 0.42 with 8, 0.52 with 6,
+  // 0.52 with 4 (more phantoms): targets at 160x120 are 3-20 px wide, and a
+  // bin much larger than a target pulls its window onto the clutter around it.
+  double zoom_bin_fraction = 6.0 / 160.0;
   CorrespondenceOptions correspondence;
   // Nearest range searched, metres: bounds the disparity search at
   // f s / min_range_m (f the rig's focal length in pixels). The thesis's
@@ -42,8 +55,10 @@ struct RavenPipelineOptions {
   // closest approach (3 m) with margin.
   double min_range_m = 2.0;
   // Fuse corresponded windows at about the same place and range (4.3.3's
-  // remedy for blocking), after correspondence.
-  bool fuse_by_range = true;
+  // remedy for blocking), after correspondence. Off by default: on the
+  // `raven` drive it lowered the confidence of detection from 0.52 to 0.22
+  // (fused blocks grow over neighbouring clutter at about the same range).
+  bool fuse_by_range = false;
   FuseOptions fuse;                  // set from the image width when fuse_for_width
   bool fuse_for_width = true;
   DepthMappingOptions depth;

@@ -18,9 +18,13 @@ namespace raven {
 struct DepthMappingOptions {
   // Road-surface rejection (4.3.2): a window whose TOP edge lies less than
   // this above the ground plane is a marking on the road, not an obstacle.
-  // Metres. Needs the rig's camera_height_m; skipped without it.
+  // Metres. Needs the rig's camera_height_m; skipped without it. The margin
+  // must exceed the height error of a one-pixel disparity error on a marking
+  // at mid range (about 0.5 m at 160x120); measured on the `raven` drive:
+  // phantoms per frame 6.6 at 0.25 m, 3.5 at 0.5 m, 1.5 at 0.8 m, with the
+  // targets' confidence unchanged. Obstacles lower than this are not reported.
   bool reject_road_surface = true;
-  double road_surface_max_height_m = 0.25;
+  double road_surface_max_height_m = 0.8;
   // World limits (A.4, Figure A.10): keep x in [-max_abs_x_m, max_abs_x_m],
   // z in [min_z_m, max_z_m], y <= max_y_m (metres, thesis frame).
   double min_z_m = 0.5;    // below the rig's near range (the thesis: 0.5 m)

@@ -1,0 +1,120 @@
+// `raven demo` (apps/raven/cmd_demo.cc): simulate + run + eval into one
+// folder, replacing only what a previous demo wrote there. Runs the built
+// binary on a short drive (a few frames) so that the whole file stays fast.
+#include <filesystem>
+#include <fstream>
+#include <string>
+#include <vector>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../testing/run_command.h"
+#include "raven/io/records.h"
+
+namespace raven {
+namespace {
+
+namespace fs = std::filesystem;
+using ::testing::HasSubstr;
+using testing::CountLines;
+using testing::ReadWhole;
+using testing::RunRaven;
+using testing::TempDir;
+
+void Touch(const fs::path& p, const std::string& text) { std::ofstream(p) << text; }
+
+// The outputs a successful demo of `frames` frames leaves in out.
+void ExpectDemoOutputs(const fs::path& out, int frames) {
+  const std::vector<DetectionFrame> detections = ReadDetectionsFile((out / "detections.jsonl").string());
+  ASSERT_EQ(detections.size(), static_cast<size_t>(frames));
+  for (int i = 0; i < frames; ++i) EXPECT_EQ(detections[i].frame, i);
+  EXPECT_EQ(CountLines(ReadWhole(out / "sequence" / "truth.jsonl")), frames);
+  EXPECT_TRUE(fs::is_regular_file(out / "sequence" / "rig.yml"));
+  ASSERT_TRUE(fs::is_regular_file(out / "annotated.mp4"));
+  EXPECT_GT(fs::file_size(out / "annotated.mp4"), 0u);
+  ASSERT_TRUE(fs::is_regular_file(out / "report" / "metrics.json"));
+  const auto metrics = nlohmann::json::parse(ReadWhole(out / "report" / "metrics.json"));
+  ASSERT_TRUE(metrics.contains("pipelines"));
+  EXPECT_EQ(metrics["pipelines"].size(), 1u);
+  EXPECT_THAT(ReadWhole(out / "report" / "report.html"), HasSubstr("<html"));
+  const auto marker = nlohmann::json::parse(ReadWhole(out / "raven-demo.json"));
+  EXPECT_EQ(marker["tool"], "raven demo");
+  EXPECT_EQ(marker["complete"], true);
+  EXPECT_EQ(marker["frames_processed"], frames);
+}
+
+TEST(DemoCli, HelpTeachesWhatItDoesAndWrites) {
+  const auto r = RunRaven("demo --help");
+  EXPECT_EQ(r.exit_status, 0);
+  for (const char* word : {"--out", "--frames", "--scenario", "--force", "--quiet", "out/demo", "simulate",
+                           "detections.jsonl", "annotated.mp4", "metrics.json", "report.html", "latency"})
+    EXPECT_THAT(r.out, HasSubstr(word)) << word;
+}
+
+TEST(DemoCli, SmallRunWritesEverythingAndASecondRunReplacesIt) {
+  TempDir tmp;
+  const fs::path out = tmp.path() / "demo";  // does not exist yet: created
+  auto r = RunRaven("demo --quiet --frames 6 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_status, 0) << r.err;
+  ExpectDemoOutputs(out, 6);
+  // stdout: the eval table and one line with the latency and the paths.
+  EXPECT_THAT(r.out, HasSubstr("overall"));
+  EXPECT_THAT(r.out, HasSubstr("median"));
+  EXPECT_THAT(r.out, HasSubstr("p95"));
+  EXPECT_THAT(r.out, HasSubstr((out / "report").string()));
+  EXPECT_THAT(r.err, ::testing::Not(HasSubstr("[1/4]"))) << "--quiet must silence the progress";
+
+  // Leftovers of the previous run inside the demo's own outputs go; what
+  // someone else put in OUT stays.
+  Touch(out / "report" / "stale.png", "old");
+  Touch(out / "notes.txt", "mine");
+  r = RunRaven("demo --frames 4 --out '" + out.string() + "'");
+  ASSERT_EQ(r.exit_status, 0) << r.err;
+  ExpectDemoOutputs(out, 4);
+  EXPECT_FALSE(fs::exists(out / "report" / "stale.png"));
+  EXPECT_EQ(ReadWhole(out / "notes.txt"), "mine");
+  for (const char* stage : {"simulate", "run", "eval", "report"}) EXPECT_THAT(r.err, HasSubstr(stage)) << stage;
+}
+
+TEST(DemoCli, RefusesAnUnrelatedFolderUnlessForced) {
+  TempDir tmp;
+  Touch(tmp.path() / "keep.txt", "mine");
+  auto r = RunRaven("demo --quiet --frames 2 --out '" + tmp.path().string() + "'");
+  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_EQ(CountLines(r.err), 1) << r.err;
+  EXPECT_THAT(r.err, HasSubstr(tmp.path().string()));
+  EXPECT_THAT(r.err, HasSubstr("--force"));
+  EXPECT_EQ(ReadWhole(tmp.path() / "keep.txt"), "mine");
+  EXPECT_FALSE(fs::exists(tmp.path() / "sequence"));
+  EXPECT_FALSE(fs::exists(tmp.path() / "raven-demo.json"));
+
+  r = RunRaven("demo --quiet --force --frames 2 --out '" + tmp.path().string() + "'");
+  ASSERT_EQ(r.exit_status, 0) << r.err;
+  ExpectDemoOutputs(tmp.path(), 2);
+  EXPECT_EQ(ReadWhole(tmp.path() / "keep.txt"), "mine");
+}
+
+TEST(DemoCli, OutThatIsAFileFailsInOneLine) {
+  TempDir tmp;
+  Touch(tmp.path() / "file", "x");
+  const auto r = RunRaven("demo --quiet --frames 2 --out '" + (tmp.path() / "file").string() + "'");
+  EXPECT_EQ(r.exit_status, 1);
+  EXPECT_EQ(CountLines(r.err), 1) << r.err;
+  EXPECT_THAT(r.err, HasSubstr("not a folder"));
+}
+
+TEST(DemoCli, BadFlagValuesAreUsageErrors) {
+  TempDir tmp;
+  const std::string out = " --out '" + (tmp.path() / "demo").string() + "'";
+  for (const std::string args : {"--frames 0", "--scenario nowhere", "--scenario crosshair --frames 6"}) {
+    const auto r = RunRaven("demo --quiet " + args + out);
+    EXPECT_EQ(r.exit_status, 2) << args;
+    EXPECT_EQ(CountLines(r.err), 1) << args << ": " << r.err;
+  }
+  EXPECT_FALSE(fs::exists(tmp.path() / "demo")) << "a usage error must write nothing";
+}
+
+}  // namespace
+}  // namespace raven

@@ -1,0 +1,139 @@
+// The whole pipeline on simulated frames with ground truth (the simulator
+// is the tested library of synthetic data, STYLE "Tests").
+#include "raven/pipeline/raven_pipeline.h"
+
+#include <cmath>
+#include <fstream>
+
+#include <gmock/gmock.h>
+#include <gtest/gtest.h>
+#include <nlohmann/json.hpp>
+
+#include "../testing/temp_dir.h"
+#include "raven/io/records.h"
+#include "raven/io/rig_file.h"
+#include "raven/pipeline/runner.h"
+#include "raven/sim/simulate.h"
+#include "raven/source/stereo_source.h"
+
+namespace raven {
+namespace {
+
+const TruthObject* FindById(const TruthFrame& truth, const std::string& id) {
+  for (const TruthObject& o : truth.objects)
+    if (o.id == id) return &o;
+  return nullptr;
+}
+
+double ContainedFraction(const BoxPx& d, const BoxPx& t) {
+  const double x0 = std::max(d.x, t.x - 1), y0 = std::max(d.y, t.y - 1);
+  const double x1 = std::min(d.x + d.w, t.x + t.w + 1), y1 = std::min(d.y + d.h, t.y + t.h + 1);
+  if (x1 <= x0 || y1 <= y0) return 0;
+  return (x1 - x0) * (y1 - y0) / d.Area();
+}
+
+// On the ideal rig, the SUV ahead is found at its range in most frames of
+// the approach, with the disparity within one pixel (the thesis's proper
+// correspondence, Figure 4.6).
+TEST(RavenPipeline, FindsTheSuvOnTheIdealDrive) {
+  sim::SimulationOptions options = sim::ScenarioOptions("ideal");
+  options.frames = 12;
+  sim::Simulator simulator(options);
+  const Rig rig = simulator.NominalRig();
+  RavenPipeline pipeline(rig);
+  PipelineFrameResult result;
+  sim::RenderedStereoFrame frame;
+  int present = 0, found = 0;
+  double worst_range_error = 0;
+  for (int f = 0; f < options.frames; ++f) {
+    simulator.Render(f, &frame);
+    pipeline.Process(frame.left, frame.right, result);
+    const TruthObject* suv = FindById(frame.truth, "suv-1");
+    if (!suv) continue;
+    ++present;
+    for (const Detection& d : result.detections) {
+      if (ContainedFraction(d.bbox, suv->bbox) >= 0.5 &&
+          std::abs(d.disparity_px - suv->disparity_px) <= 1.0) {
+        ++found;
+        worst_range_error = std::max(
+            worst_range_error, std::abs(d.position_m[2] - suv->position_m[2]) / suv->position_m[2]);
+        break;
+      }
+    }
+  }
+  ASSERT_GT(present, 10);
+  EXPECT_GE(found, present * 3 / 4) << found << " of " << present;
+  EXPECT_LT(worst_range_error, 0.5);
+}
+
+TEST(RavenPipeline, ReportsStageTimesAndCounts) {
+  const sim::RenderedStereoFrame frame = sim::RenderStereoFrame(sim::ScenarioOptions("raven"), 30);
+  Rig rig;
+  rig.camera_height_m = 1.5;
+  RavenPipeline pipeline(rig);
+  PipelineFrameResult result;
+  pipeline.Process(frame.left, frame.right, result);
+  EXPECT_GT(result.counts.features, 100);
+  EXPECT_GT(result.counts.windows, 0);
+  EXPECT_EQ(result.counts.detections, static_cast<int>(result.detections.size()));
+  EXPECT_GE(result.timings.total_ms, result.timings.features_ms);
+  for (const Detection& d : result.detections) {
+    EXPECT_FALSE(d.label.has_value());
+    EXPECT_GT(d.position_m[2], 0.0);
+    EXPECT_GE(d.score, 0.0);
+    EXPECT_LE(d.score, 1.0);
+  }
+}
+
+TEST(RavenPipeline, RefusesFramesOfTheWrongSize) {
+  RavenPipeline pipeline(Rig{});
+  PipelineFrameResult result;
+  cv::Mat small(60, 80, CV_8UC3, cv::Scalar::all(0));
+  EXPECT_THROW(pipeline.Process(small, small, result), std::invalid_argument);
+  cv::Mat gray(120, 160, CV_8UC1);
+  EXPECT_THROW(pipeline.Process(gray, gray, result), std::invalid_argument);
+  RavenPipelineOptions bad;
+  bad.min_range_m = 0;
+  EXPECT_THROW(RavenPipeline(Rig{}, bad), std::invalid_argument);
+}
+
+// The run loop: one line per processed frame, in frame order, none for a
+// skipped pair, and the frame numbers of the sequence folder.
+TEST(RunPipeline, OneLinePerProcessedFrame) {
+  testing::TempDir dir;
+  sim::SimulationOptions options = sim::ScenarioOptions("raven");
+  options.frames = 5;
+  sim::Simulate(options, dir / "seq");
+  // Break frame 2: a truncated right image must be skipped, not mis-paired.
+  const std::string broken = dir / "seq/right/000002.png";
+  std::filesystem::resize_file(broken, 40);
+  const Rig rig = ReadRigFile(dir / "seq/rig.yml");
+  SourceOptions source_options;
+  source_options.expected_size = cv::Size(rig.image_width, rig.image_height);
+  auto source = OpenSequenceFolder(dir / "seq", source_options);
+  RavenPipeline pipeline(rig);
+  RunOptions run;
+  run.detections_path = dir / "det.jsonl";
+  run.video_path = dir / "annotated.avi";
+  run.stage_timings = true;
+  std::vector<std::string> warnings;
+  const RunSummary s =
+      RunPipeline(*source, pipeline, run, {}, [&](const std::string& w) { warnings.push_back(w); });
+  EXPECT_EQ(s.frames_processed, 4);
+  EXPECT_EQ(s.frames_skipped, 1);
+  ASSERT_EQ(warnings.size(), 1u);
+  EXPECT_THAT(warnings[0], ::testing::HasSubstr("000002.png"));
+  const auto frames = ReadDetectionsFile(dir / "det.jsonl");
+  ASSERT_EQ(frames.size(), 4u);
+  EXPECT_EQ(frames[0].frame, 0);
+  EXPECT_EQ(frames[2].frame, 3);  // 2 was skipped
+  std::ifstream in(dir / "det.jsonl");
+  std::string line;
+  std::getline(in, line);
+  EXPECT_TRUE(nlohmann::json::parse(line).contains("timings_ms"));
+  EXPECT_TRUE(std::filesystem::exists(dir / "annotated.avi"));
+  EXPECT_GT(std::filesystem::file_size(dir / "annotated.avi"), 1000u);
+}
+
+}  // namespace
+}  // namespace raven
