@@ -32,6 +32,7 @@ struct RunFlags {
   double max_error = 40.0;
   double max_uniqueness = 0.85;
   int bin_px = 0;
+  double duplicate_iou = 0.7;
   int features_threshold = 8;
   double bin_threshold = -1;
 };
@@ -125,6 +126,10 @@ Command AddRunCommand(CLI::App& root) {
   app->add_option("--bin-threshold", flags->bin_threshold,
                   "Histogram zooming: features per pixel of bin side a bin needs (default 0.5)")
       ->check(CLI::Range(0.01, 100.0));
+  app->add_option("--duplicate-iou", flags->duplicate_iou,
+                  "Drop zoom windows overlapping a stronger one by this intersection over union "
+                  "(0 keeps all; default 0.7)")
+      ->check(CLI::Range(0.0, 1.0));
   app->add_option("--contrast-threshold", flags->features_threshold,
                   "Contrast threshold T of the gray-level schemes, 8-bit levels (default 8)")
       ->check(CLI::Range(0, 254));
@@ -154,6 +159,7 @@ Command AddRunCommand(CLI::App& root) {
     if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);
+    options.duplicate_iou = f.duplicate_iou;
     RavenPipeline configured(rig_model, options);
 
     RunOptions run;

@@ -22,6 +22,7 @@ std::string RavenPipelineOptions::Check() const {
     if (std::string e = zoom.Check(); !e.empty()) return "zoom." + e;
   if (std::string e = correspondence.Check(); !e.empty()) return "correspondence." + e;
   if (!(min_range_m > 0)) return "min_range_m: must be > 0";
+  if (!(duplicate_iou >= 0 && duplicate_iou <= 1)) return "duplicate_iou: must be in [0, 1]";
   if (!(zoom_bin_fraction > 0 && zoom_bin_fraction <= 1)) return "zoom_bin_fraction: must be in (0, 1]";
   if (!fuse_for_width)
     if (std::string e = fuse.Check(); !e.empty()) return "fuse." + e;
@@ -100,7 +101,35 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
   stage = Clock::now();
   HistogramZoom(features_, right_used_->size(), options_.zoom, zoom_workspace_, zoom_);
   window_rects_.clear();
-  for (const ZoomWindow& w : zoom_.windows) window_rects_.push_back(w.rect);
+  if (options_.duplicate_iou > 0) {
+    // The thesis grid and the offset grid often zoom onto the same object:
+    // keep the window with the most features of each near-duplicate set
+    // (intersection over union >= duplicate_iou), so the object is
+    // corresponded once.
+    order_.resize(zoom_.windows.size());
+    for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
+    std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) {
+      return zoom_.windows[a].feature_count > zoom_.windows[b].feature_count;
+    });
+    for (int i : order_) {
+      const cv::Rect& r = zoom_.windows[i].rect;
+      bool duplicate = false;
+      for (const cv::Rect& kept : window_rects_) {
+        const double inter = (r & kept).area();
+        if (inter > 0 && inter >= options_.duplicate_iou * (r.area() + kept.area() - inter)) {
+          duplicate = true;
+          break;
+        }
+      }
+      if (duplicate) {
+        ++result.counts.duplicates_dropped;
+      } else {
+        window_rects_.push_back(r);
+      }
+    }
+  } else {
+    for (const ZoomWindow& w : zoom_.windows) window_rects_.push_back(w.rect);
+  }
   result.counts.windows = static_cast<int>(window_rects_.size());
   t.zoom_ms = MsSince(stage);
 

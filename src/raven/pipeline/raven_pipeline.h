@@ -48,6 +48,9 @@ struct RavenPipelineOptions {
   // 0.52 with 4 (more phantoms): targets at 160x120 are 3-20 px wide, and a
   // bin much larger than a target pulls its window onto the clutter around it.
   double zoom_bin_fraction = 6.0 / 160.0;
+  // Windows that overlap a window with more features by at least this
+  // intersection over union are dropped before correspondence (0: keep all).
+  double duplicate_iou = 0.7;
   CorrespondenceOptions correspondence;
   // Nearest range searched, metres: bounds the disparity search at
   // f s / min_range_m (f the rig's focal length in pixels). The thesis's
@@ -74,7 +77,8 @@ struct StageTimings {
 // Why windows did not become detections in the last Process().
 struct PipelineCounts {
   int features = 0;
-  int windows = 0;            // after histogram zooming and merging
+  int windows = 0;            // after histogram zooming, merging and duplicate removal
+  int duplicates_dropped = 0; // near-duplicate windows removed (duplicate_iou)
   int corresponded = 0;       // accepted by correspondence
   int rejected_error = 0, rejected_ambiguous = 0, rejected_no_room = 0;
   int fused_away = 0;         // windows absorbed by range fusion
@@ -119,6 +123,7 @@ class RavenPipeline {
   HistogramZoomWorkspace zoom_workspace_;
   HistogramZoomResult zoom_;
   std::vector<cv::Rect> window_rects_;
+  std::vector<int> order_;
   std::vector<WindowCorrespondence> correspondences_;
   CorrespondenceWorkspace correspondence_workspace_;
   std::vector<RangedWindow> ranged_in_, ranged_out_;
