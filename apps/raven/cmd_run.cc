@@ -8,7 +8,9 @@
 #include <filesystem>
 #include <iostream>
 #include <memory>
+#include <stdexcept>
 #include <string>
+#include <vector>
 
 #include "commands.h"
 #include "raven/io/rig_file.h"
@@ -19,7 +21,8 @@ namespace raven::cli {
 namespace {
 
 struct RunFlags {
-  std::string sequence, left, right, rig;
+  std::string sequence, left, right;
+  std::vector<std::string> rig;
   std::string pipeline = "raven";
   std::string out, video;
   int64_t max_frames = -1;
@@ -79,7 +82,10 @@ Command AddRunCommand(CLI::App& root) {
   auto* right = app->add_option("--right", flags->right, "Right source: same kind as --left");
   auto* rig = app->add_option("--rig", flags->rig,
                               "Rig file (rig.yml, CONTRACT); required with --left/--right, "
-                              "overrides DIR/rig.yml with --sequence")
+                              "overrides DIR/rig.yml with --sequence. OpenCV stereo_calib's "
+                              "output is accepted too: --rig intrinsics.yml --rig extrinsics.yml "
+                              "(the image size is then taken from the first frame)")
+                  ->expected(1, 2)
                   ->check(CLI::ExistingFile);
   sequence->excludes(left)->excludes(right);
   left->needs(right)->needs(rig);
@@ -138,15 +144,29 @@ Command AddRunCommand(CLI::App& root) {
     const RunFlags& f = *flags;
     if (f.sequence.empty() && f.left.empty())
       throw CLI::RequiredError("an input (--sequence DIR, or --left SRC --right SRC --rig RIG.yml)");
-    std::string rig_path = f.rig;
-    if (!f.sequence.empty() && rig_path.empty()) rig_path = f.sequence + "/rig.yml";
-    const Rig rig_model = ReadRigFile(rig_path);
-
     SourceOptions source_options;
+    auto open_source = [&] {
+      return f.sequence.empty() ? OpenStereoSource(f.left, f.right, source_options)
+                                : OpenSequenceFolder(f.sequence, source_options);
+    };
+    Rig rig_model;
+    if (f.rig.size() == 2) {
+      // stereo_calib's files carry no image size: take it from the first
+      // pair the source delivers, then start the stream again.
+      std::unique_ptr<StereoSource> probe = open_source();
+      StereoFrame first;
+      ReadResult r;
+      do {
+        r = probe->Read(first);
+      } while (r.status == ReadStatus::kSkipped);
+      if (r.status != ReadStatus::kOk)
+        throw std::runtime_error(probe->Describe() + ": no readable pair to take the image size from");
+      rig_model = ReadOpenCvStereoCalib(f.rig[0], f.rig[1], first.left.cols, first.left.rows);
+    } else {
+      rig_model = ReadRigFile(f.rig.empty() ? f.sequence + "/rig.yml" : f.rig[0]);
+    }
     source_options.expected_size = cv::Size(rig_model.image_width, rig_model.image_height);
-    std::unique_ptr<StereoSource> source =
-        f.sequence.empty() ? OpenStereoSource(f.left, f.right, source_options)
-                           : OpenSequenceFolder(f.sequence, source_options);
+    std::unique_ptr<StereoSource> source = open_source();
 
     RavenPipelineOptions options;
     options.features.scheme = *ParseContrastScheme(f.scheme);

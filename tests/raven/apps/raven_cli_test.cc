@@ -3,7 +3,10 @@
 #include <filesystem>
 #include <fstream>
 
+#include <cmath>
+
 #include <gmock/gmock.h>
+#include <opencv2/core.hpp>
 #include <gtest/gtest.h>
 
 #include "../testing/run_command.h"
@@ -76,6 +79,29 @@ TEST(RavenCli, RunWritesOneLinePerFrame) {
   const auto r = RunRaven("run --quiet --sequence " + (dir / "seq") + " --out " + (dir / "det.jsonl"));
   EXPECT_EQ(r.exit_status, 0) << r.err;
   EXPECT_EQ(CountLines(testing::ReadWhole(dir.path() / "det.jsonl")), 3);
+}
+
+// CONTRACT: OpenCV stereo_calib's intrinsics.yml + extrinsics.yml, given
+// together, are accepted in place of rig.yml.
+TEST(RavenCli, RunAcceptsOpenCvStereoCalibFiles) {
+  testing::TempDir dir;
+  ASSERT_EQ(RunRaven("simulate --scenario ideal --frames 2 --quiet --out " + (dir / "seq")).exit_status, 0);
+  const double f = 80.0 / std::tan(28.5 * CV_PI / 180.0);
+  const cv::Mat M = (cv::Mat_<double>(3, 3) << f, 0, 79.5, 0, f, 59.5, 0, 0, 1);
+  const cv::Mat D = cv::Mat::zeros(1, 5, CV_64F);
+  {
+    cv::FileStorage fs(dir / "intrinsics.yml", cv::FileStorage::WRITE);
+    fs << "M1" << M << "D1" << D << "M2" << M << "D2" << D;
+  }
+  {
+    cv::FileStorage fs(dir / "extrinsics.yml", cv::FileStorage::WRITE);
+    fs << "R" << cv::Mat(cv::Mat::eye(3, 3, CV_64F)) << "T" << cv::Mat((cv::Mat_<double>(3, 1) << -0.5, 0, 0));
+  }
+  const auto r = RunRaven("run --quiet --left " + (dir / "seq/left") + " --right " + (dir / "seq/right") +
+                          " --rig " + (dir / "intrinsics.yml") + " --rig " + (dir / "extrinsics.yml") +
+                          " --out " + (dir / "det.jsonl"));
+  EXPECT_EQ(r.exit_status, 0) << r.err;
+  EXPECT_EQ(CountLines(testing::ReadWhole(dir.path() / "det.jsonl")), 2);
 }
 
 TEST(RavenCli, VersionFlag) {
