@@ -4,6 +4,8 @@
 #include <limits>
 #include <stdexcept>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 namespace raven {
 namespace {
 
@@ -60,26 +62,78 @@ std::string ColourCrossOptions::Check() const {
   return {};
 }
 
+namespace {
+
+// The overlap of band a (na samples) with band b (nb) read at i + shift.
+struct Overlap {
+  int begin, end;
+  int size() const { return std::max(0, end - begin); }
+};
+Overlap OverlapAt(int na, int nb, int shift) {
+  return Overlap{std::max(0, -shift), std::min(na, nb - shift)};
+}
+
+// The summation order both implementations share, so that they agree bit
+// for bit: four float partial sums, sample j of the overlap into sum j % 4,
+// combined as (s0 + s1) + (s2 + s3).
+float CombinePartialSums(const float partial[4]) {
+  return (partial[0] + partial[1]) + (partial[2] + partial[3]);
+}
+
+}  // namespace
+
+void ColourCrossErrorsReference(const ColourBand& a, const ColourBand& b,
+                                const ColourCrossOptions& options, std::vector<double>& errors,
+                                std::vector<int>& overlaps) {
+  const int n_shifts = options.max_shift - options.min_shift + 1;
+  errors.resize(n_shifts);
+  overlaps.resize(n_shifts);
+  for (int k = 0; k < n_shifts; ++k) {
+    const int shift = options.min_shift + k;
+    const Overlap o = OverlapAt(a.size(), b.size(), shift);
+    overlaps[k] = o.size();
+    if (o.size() < options.min_overlap) {
+      errors[k] = std::numeric_limits<double>::quiet_NaN();
+      continue;
+    }
+    float partial[4] = {0, 0, 0, 0};
+    for (int i = o.begin; i < o.end; ++i) partial[(i - o.begin) % 4] += ColourDistance(a, i, b, i + shift);
+    // Total error: the mean colour distance over the overlap (3.4).
+    errors[k] = static_cast<double>(CombinePartialSums(partial)) / o.size();
+  }
+}
+
 void ColourCrossErrors(const ColourBand& a, const ColourBand& b, const ColourCrossOptions& options,
                        std::vector<double>& errors, std::vector<int>& overlaps) {
   const int n_shifts = options.max_shift - options.min_shift + 1;
   errors.resize(n_shifts);
   overlaps.resize(n_shifts);
-  const int na = a.size(), nb = b.size();
   for (int k = 0; k < n_shifts; ++k) {
     const int shift = options.min_shift + k;
-    // Overlap: indices i of a with 0 <= i + shift < nb.
-    const int begin = std::max(0, -shift);
-    const int end = std::min(na, nb - shift);
-    const int overlap = std::max(0, end - begin);
-    overlaps[k] = overlap;
-    if (overlap < options.min_overlap) {
+    const Overlap o = OverlapAt(a.size(), b.size(), shift);
+    overlaps[k] = o.size();
+    if (o.size() < options.min_overlap) {
       errors[k] = std::numeric_limits<double>::quiet_NaN();
       continue;
     }
-    double sum = 0;
-    for (int i = begin; i < end; ++i) sum += ColourDistance(a, i, b, i + shift);
-    errors[k] = sum / overlap;  // total error: the mean colour distance (3.4)
+    float partial[4] = {0, 0, 0, 0};
+    int i = o.begin;
+#if CV_SIMD128
+    // Four samples per step, lane l accumulating the samples j = l mod 4 of
+    // the overlap: the reference's order exactly (IEEE add, mul and sqrt are
+    // exact per lane; ISO C++ mode does not contract to FMA).
+    cv::v_float32x4 sum = cv::v_setzero_f32();
+    for (; i + 4 <= o.end; i += 4) {
+      const int j = i + shift;
+      const cv::v_float32x4 db = cv::v_load(&a.b[i]) - cv::v_load(&b.b[j]);
+      const cv::v_float32x4 dg = cv::v_load(&a.g[i]) - cv::v_load(&b.g[j]);
+      const cv::v_float32x4 dr = cv::v_load(&a.r[i]) - cv::v_load(&b.r[j]);
+      sum = sum + cv::v_sqrt((db * db + dg * dg) + dr * dr);
+    }
+    cv::v_store(partial, sum);
+#endif
+    for (; i < o.end; ++i) partial[(i - o.begin) % 4] += ColourDistance(a, i, b, i + shift);
+    errors[k] = static_cast<double>(CombinePartialSums(partial)) / o.size();
   }
 }
 

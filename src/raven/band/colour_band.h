@@ -103,9 +103,18 @@ ColourCrossResult ColourCrossOptimize(const ColourBand& a, const ColourBand& b,
 double ColourCrossErrorAt(const ColourBand& a, const ColourBand& b, double shift, int min_overlap);
 
 // The error curve alone: mean colour distance for every shift in the range
-// (NaN where the overlap is below min_overlap). Plain reference loop.
+// (NaN where the overlap is below min_overlap). The hot loop of both
+// registration and correspondence: OpenCV universal intrinsics, four
+// samples a step, bit for bit equal to the reference below.
 void ColourCrossErrors(const ColourBand& a, const ColourBand& b, const ColourCrossOptions& options,
                        std::vector<double>& errors, std::vector<int>& overlaps);
+
+// The plain loop that defines the result, summation order included: four
+// float partial sums (sample j of the overlap into sum j mod 4), combined as
+// (s0 + s1) + (s2 + s3).
+void ColourCrossErrorsReference(const ColourBand& a, const ColourBand& b,
+                                const ColourCrossOptions& options, std::vector<double>& errors,
+                                std::vector<int>& overlaps);
 
 inline float ColourDistance(const ColourBand& a, int i, const ColourBand& b, int j) {
   const float db = a.b[i] - b.b[j], dg = a.g[i] - b.g[j], dr = a.r[i] - b.r[j];

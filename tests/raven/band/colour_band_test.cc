@@ -2,6 +2,8 @@
 
 #include <cmath>
 #include <random>
+#include <utility>
+#include <vector>
 
 #include <gtest/gtest.h>
 #include <opencv2/imgproc.hpp>
@@ -154,6 +156,47 @@ TEST(ColourCross, NoShiftWithEnoughOverlapIsInvalid) {
   EXPECT_FALSE(ColourCrossOptimize(a, b, options, ws).valid);
   options.max_shift = 10;  // below min_shift
   EXPECT_THROW(ColourCrossOptimize(a, b, options, ws), std::invalid_argument);
+}
+
+// The fast error curve equals the reference bit for bit (NaN where the
+// reference has NaN) on random bands of awkward lengths and shift ranges.
+TEST(ColourCross, FastErrorCurveIsBitExactWithTheReference) {
+  std::mt19937 rng(17);
+  std::uniform_real_distribution<float> value(0.0f, 255.0f);
+  auto random_band = [&](int n) {
+    ColourBand band;
+    band.resize(n);
+    for (int i = 0; i < n; ++i) {
+      band.b[i] = value(rng);
+      band.g[i] = value(rng);
+      band.r[i] = value(rng);
+    }
+    return band;
+  };
+  int compared = 0;
+  for (auto [na, nb] : {std::pair{1, 1}, std::pair{3, 7}, std::pair{5, 5}, std::pair{17, 161},
+                        std::pair{40, 1280}, std::pair{121, 121}}) {
+    const ColourBand a = random_band(na), b = random_band(nb);
+    ColourCrossOptions options;
+    options.min_shift = -na + 1;
+    options.max_shift = nb - 1;
+    options.min_overlap = 1;
+    std::vector<double> fast, reference;
+    std::vector<int> fast_overlaps, reference_overlaps;
+    ColourCrossErrors(a, b, options, fast, fast_overlaps);
+    ColourCrossErrorsReference(a, b, options, reference, reference_overlaps);
+    ASSERT_EQ(fast.size(), reference.size());
+    EXPECT_EQ(fast_overlaps, reference_overlaps);
+    for (size_t k = 0; k < fast.size(); ++k) {
+      if (std::isnan(reference[k])) {
+        EXPECT_TRUE(std::isnan(fast[k]));
+      } else {
+        ASSERT_EQ(fast[k], reference[k]) << "na=" << na << " nb=" << nb << " k=" << k;
+        ++compared;
+      }
+    }
+  }
+  EXPECT_GT(compared, 1000);
 }
 
 // A textured fronto-parallel wall at a known subpixel disparity: both images
