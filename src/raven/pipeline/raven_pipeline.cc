@@ -108,8 +108,11 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
     // corresponded once.
     order_.resize(zoom_.windows.size());
     for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
-    std::stable_sort(order_.begin(), order_.end(), [&](int a, int b) {
-      return zoom_.windows[a].feature_count > zoom_.windows[b].feature_count;
+    // std::sort with an index tie-break: deterministic like a stable sort,
+    // without stable_sort's temporary buffer (no allocation per frame).
+    std::sort(order_.begin(), order_.end(), [&](int a, int b) {
+      const int fa = zoom_.windows[a].feature_count, fb = zoom_.windows[b].feature_count;
+      return fa != fb ? fa > fb : a < b;
     });
     for (int i : order_) {
       const cv::Rect& r = zoom_.windows[i].rect;
