@@ -82,9 +82,14 @@ float CombinePartialSums(const float partial[4]) {
 
 }  // namespace
 
-void ColourCrossErrorsReference(const ColourBand& a, const ColourBand& b,
-                                const ColourCrossOptions& options, std::vector<double>& errors,
-                                std::vector<int>& overlaps) {
+namespace {
+
+// The error curve over every shift of the range; sum_overlap(o, shift,
+// partial) adds the overlap's colour distances into the four partial sums.
+// One loop for both implementations, so that they differ only in the sum.
+template <class SumOverlap>
+void ErrorCurve(const ColourBand& a, const ColourBand& b, const ColourCrossOptions& options,
+                std::vector<double>& errors, std::vector<int>& overlaps, SumOverlap sum_overlap) {
   const int n_shifts = options.max_shift - options.min_shift + 1;
   errors.resize(n_shifts);
   overlaps.resize(n_shifts);
@@ -97,26 +102,25 @@ void ColourCrossErrorsReference(const ColourBand& a, const ColourBand& b,
       continue;
     }
     float partial[4] = {0, 0, 0, 0};
-    for (int i = o.begin; i < o.end; ++i) partial[(i - o.begin) % 4] += ColourDistance(a, i, b, i + shift);
+    sum_overlap(o, shift, partial);
     // Total error: the mean colour distance over the overlap (3.4).
     errors[k] = static_cast<double>(CombinePartialSums(partial)) / o.size();
   }
 }
 
+}  // namespace
+
+void ColourCrossErrorsReference(const ColourBand& a, const ColourBand& b,
+                                const ColourCrossOptions& options, std::vector<double>& errors,
+                                std::vector<int>& overlaps) {
+  ErrorCurve(a, b, options, errors, overlaps, [&](const Overlap& o, int shift, float* partial) {
+    for (int i = o.begin; i < o.end; ++i) partial[(i - o.begin) % 4] += ColourDistance(a, i, b, i + shift);
+  });
+}
+
 void ColourCrossErrors(const ColourBand& a, const ColourBand& b, const ColourCrossOptions& options,
                        std::vector<double>& errors, std::vector<int>& overlaps) {
-  const int n_shifts = options.max_shift - options.min_shift + 1;
-  errors.resize(n_shifts);
-  overlaps.resize(n_shifts);
-  for (int k = 0; k < n_shifts; ++k) {
-    const int shift = options.min_shift + k;
-    const Overlap o = OverlapAt(a.size(), b.size(), shift);
-    overlaps[k] = o.size();
-    if (o.size() < options.min_overlap) {
-      errors[k] = std::numeric_limits<double>::quiet_NaN();
-      continue;
-    }
-    float partial[4] = {0, 0, 0, 0};
+  ErrorCurve(a, b, options, errors, overlaps, [&](const Overlap& o, int shift, float* partial) {
     int i = o.begin;
 #if CV_SIMD128
     // Four samples per step, lane l accumulating the samples j = l mod 4 of
@@ -133,8 +137,7 @@ void ColourCrossErrors(const ColourBand& a, const ColourBand& b, const ColourCro
     cv::v_store(partial, sum);
 #endif
     for (; i < o.end; ++i) partial[(i - o.begin) % 4] += ColourDistance(a, i, b, i + shift);
-    errors[k] = static_cast<double>(CombinePartialSums(partial)) / o.size();
-  }
+  });
 }
 
 double ColourCrossErrorAt(const ColourBand& a, const ColourBand& b, double shift, int min_overlap) {
