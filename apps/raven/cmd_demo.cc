@@ -32,6 +32,7 @@
 #include "raven/io/atomic_file.h"
 #include "raven/io/records.h"
 #include "raven/io/rig_file.h"
+#include "raven/pipeline/raven_pipeline.h"
 #include "raven/pipeline/runner.h"
 #include "raven/sim/scenario.h"
 #include "raven/sim/simulate.h"

@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "raven/io/rig_file.h"
+#include "raven/pipeline/raven_pipeline.h"
 #include "raven/pipeline/runner.h"
 #include "raven/source/stereo_source.h"
 

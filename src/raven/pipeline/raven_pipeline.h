@@ -24,6 +24,7 @@
 #include "raven/features/contrast_features.h"
 #include "raven/io/records.h"
 #include "raven/match/feature_group_correspondence.h"
+#include "raven/pipeline/frame_pipeline.h"
 #include "raven/range/depth_mapping.h"
 
 namespace raven {
@@ -68,43 +69,19 @@ struct RavenPipelineOptions {
   std::string Check() const;
 };
 
-// Milliseconds spent in each stage of the last Process().
-struct StageTimings {
-  double rectify_ms = 0, features_ms = 0, zoom_ms = 0, correspondence_ms = 0, depth_ms = 0;
-  double total_ms = 0;
-};
-
-// Why windows did not become detections in the last Process().
-struct PipelineCounts {
-  int features = 0;
-  int windows = 0;            // after histogram zooming, merging and duplicate removal
-  int duplicates_dropped = 0; // near-duplicate windows removed (duplicate_iou)
-  int corresponded = 0;       // accepted by correspondence
-  int rejected_error = 0, rejected_ambiguous = 0, rejected_no_room = 0;
-  int fused_away = 0;         // windows absorbed by range fusion
-  int rejected_road = 0, rejected_world = 0, rejected_infinite = 0;
-  int detections = 0;
-};
-
-struct PipelineFrameResult {
-  std::vector<Detection> detections;  // CONTRACT detection objects (label null)
-  StageTimings timings;
-  PipelineCounts counts;
-};
-
-class RavenPipeline {
+class RavenPipeline final : public FramePipeline {
  public:
   // Throws std::invalid_argument when the rig or the options are invalid.
   RavenPipeline(const Rig& rig, const RavenPipelineOptions& options = {});
 
   // left, right: raw camera images, CV_8UC3, the rig's size. `result` is
   // overwritten, its capacity reused.
-  void Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result);
+  void Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result) override;
 
   // The images the pipeline matched (rectified or the inputs) and the
   // intermediate results of the last Process(), for annotation.
   const cv::Mat& matched_left() const { return *left_used_; }
-  const cv::Mat& matched_right() const { return *right_used_; }
+  const cv::Mat& matched_right() const override { return *right_used_; }
   const FeatureSet& features() const { return features_; }
   const HistogramZoomResult& zoom() const { return zoom_; }
   const StereoGeometry& geometry() const { return *geometry_; }

@@ -74,7 +74,7 @@ std::string RunOptions::Check() const {
   return {};
 }
 
-RunSummary RunPipeline(StereoSource& source, RavenPipeline& pipeline, const RunOptions& options,
+RunSummary RunPipeline(StereoSource& source, FramePipeline& pipeline, const RunOptions& options,
                        const RunProgress& progress, const RunWarning& warning) {
   if (const std::string e = options.Check(); !e.empty()) throw std::invalid_argument(e);
   std::ofstream detections;

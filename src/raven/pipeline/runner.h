@@ -11,7 +11,7 @@
 #include <string>
 #include <vector>
 
-#include "raven/pipeline/raven_pipeline.h"
+#include "raven/pipeline/frame_pipeline.h"
 #include "raven/source/stereo_source.h"
 
 namespace raven {
@@ -41,7 +41,7 @@ using RunWarning = std::function<void(const std::string& line)>;
 // Throws std::runtime_error when an output cannot be written (naming it).
 // The annotated video is written to a temporary file and renamed when the
 // run completes (a failed run leaves no half video).
-RunSummary RunPipeline(StereoSource& source, RavenPipeline& pipeline, const RunOptions& options,
+RunSummary RunPipeline(StereoSource& source, FramePipeline& pipeline, const RunOptions& options,
                        const RunProgress& progress = {}, const RunWarning& warning = {});
 
 }  // namespace raven

@@ -1,0 +1,51 @@
+// What every per-frame stereo pipeline gives the runner (`raven run`): the
+// RavenVision pipeline (raven_pipeline.h) and the Stop&Go baseline
+// (raven/stopgo) both produce CONTRACT detections from one raw pair, so one
+// runner, one JSON-lines writer and one annotated video serve both.
+#pragma once
+
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "raven/io/records.h"
+
+namespace raven {
+
+// Milliseconds spent in each stage of the last Process(). A pipeline whose
+// stages differ maps its own onto these (its header says how).
+struct StageTimings {
+  double rectify_ms = 0, features_ms = 0, zoom_ms = 0, correspondence_ms = 0, depth_ms = 0;
+  double total_ms = 0;
+};
+
+// Why windows did not become detections in the last Process().
+struct PipelineCounts {
+  int features = 0;
+  int windows = 0;            // after histogram zooming, merging and duplicate removal
+  int duplicates_dropped = 0; // near-duplicate windows removed (duplicate_iou)
+  int corresponded = 0;       // accepted by correspondence
+  int rejected_error = 0, rejected_ambiguous = 0, rejected_no_room = 0;
+  int fused_away = 0;         // windows absorbed by range fusion
+  int rejected_road = 0, rejected_world = 0, rejected_infinite = 0;
+  int detections = 0;
+};
+
+struct PipelineFrameResult {
+  std::vector<Detection> detections;  // CONTRACT detection objects (label null)
+  StageTimings timings;
+  PipelineCounts counts;
+};
+
+class FramePipeline {
+ public:
+  virtual ~FramePipeline() = default;
+  // left, right: raw camera images, CV_8UC3, the rig's size. `result` is
+  // overwritten, its capacity reused.
+  virtual void Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result) = 0;
+  // The right image the last Process() matched in (rectified or the input):
+  // detections' boxes are in its pixels, so annotation draws on it.
+  virtual const cv::Mat& matched_right() const = 0;
+};
+
+}  // namespace raven
