@@ -1,0 +1,487 @@
+#include "raven/preprocess/registration.h"
+
+#include <algorithm>
+#include <cmath>
+#include <numbers>
+#include <stdexcept>
+
+#include <opencv2/imgproc.hpp>
+
+namespace raven {
+namespace {
+
+constexpr double kDegToRad = std::numbers::pi / 180.0;
+
+double Clamp01(double v) { return std::clamp(v, 0.0, 1.0); }
+
+// Ramp from 0 at `lo` to 1 at `hi` (lo < hi), or from 1 at lo to 0 at hi
+// when lo > hi.
+double Ramp(double v, double lo, double hi) { return Clamp01((v - lo) / (hi - lo)); }
+
+// Standard deviation of a band along its samples, the three channels
+// pooled: how much vertical structure the strip has to match on.
+double BandTexture(const ColourBand& band) {
+  const int n = band.size();
+  if (n < 2) return 0.0;
+  double mb = 0, mg = 0, mr = 0;
+  for (int i = 0; i < n; ++i) {
+    mb += band.b[i];
+    mg += band.g[i];
+    mr += band.r[i];
+  }
+  mb /= n;
+  mg /= n;
+  mr /= n;
+  double v = 0;
+  for (int i = 0; i < n; ++i) {
+    const double db = band.b[i] - mb, dg = band.g[i] - mg, dr = band.r[i] - mr;
+    v += db * db + dg * dg + dr * dr;
+  }
+  return std::sqrt(v / (3.0 * n));
+}
+
+// Linear interpolation of a band at a fractional index, clamped to its ends.
+struct Sample {
+  float b, g, r;
+};
+Sample BandAt(const ColourBand& band, double x) {
+  const int n = band.size();
+  if (x <= 0) return {band.b[0], band.g[0], band.r[0]};
+  if (x >= n - 1) return {band.b[n - 1], band.g[n - 1], band.r[n - 1]};
+  const int i = static_cast<int>(x);
+  const float f = static_cast<float>(x - i);
+  return {band.b[i] + f * (band.b[i + 1] - band.b[i]), band.g[i] + f * (band.g[i + 1] - band.g[i]),
+          band.r[i] + f * (band.r[i + 1] - band.r[i])};
+}
+
+// Hann taper over a strip, t in [0, 1] across it: content that the
+// horizontal disparity carries across a strip's side enters its band
+// gradually instead of as a step (a slanted road edge near a side otherwise
+// reads as a vertical shift).
+double TaperAt(double t) {
+  const double s = std::sin(std::numbers::pi * t);
+  return s * s;
+}
+
+// The strip's band as the width-weighted mean of its sub-strip bands, each
+// read at i + slope * (sub-strip centre - strip centre): with slope = 0 it
+// is exactly the strip's vertical colour band; with the fitted roll's slope
+// it is the band of the strip with the left image's slant removed.
+void CombineSubBands(const ColourBand* sub, const int* sub_x0, int count, int x1, double centre,
+                     double slope, bool taper, int rows, ColourBand& out) {
+  out.resize(rows);
+  std::fill(out.b.begin(), out.b.end(), 0.0f);
+  std::fill(out.g.begin(), out.g.end(), 0.0f);
+  std::fill(out.r.begin(), out.r.end(), 0.0f);
+  const double span = x1 - sub_x0[0];
+  double total = 0;
+  for (int j = 0; j < count; ++j) {
+    const int a = sub_x0[j], b = (j + 1 < count) ? sub_x0[j + 1] : x1;
+    total += (b - a) * (taper ? TaperAt((0.5 * (a + b) - sub_x0[0]) / span) : 1.0);
+  }
+  for (int j = 0; j < count; ++j) {
+    const int a = sub_x0[j], b = (j + 1 < count) ? sub_x0[j + 1] : x1;
+    const float w = static_cast<float>(
+        (b - a) * (taper ? TaperAt((0.5 * (a + b) - sub_x0[0]) / span) : 1.0) / total);
+    const double offset = slope * (0.5 * (a + b - 1) - centre);
+    if (offset == 0.0) {
+      for (int i = 0; i < rows; ++i) {
+        out.b[i] += w * sub[j].b[i];
+        out.g[i] += w * sub[j].g[i];
+        out.r[i] += w * sub[j].r[i];
+      }
+    } else {
+      for (int i = 0; i < rows; ++i) {
+        const Sample s = BandAt(sub[j], i + offset);
+        out.b[i] += w * s.b;
+        out.g[i] += w * s.g;
+        out.r[i] += w * s.r;
+      }
+    }
+  }
+}
+
+// Keys cubic (a = -1/2) interpolation of one plane at a fractional index,
+// clamped to the ends, and its derivative.
+inline void CubicAt(const float* v, int n, double x, double& value, double& slope) {
+  const int i = static_cast<int>(std::floor(x));
+  const double t = x - i;
+  auto at = [&](int k) { return static_cast<double>(v[std::clamp(k, 0, n - 1)]); };
+  const double p0 = at(i - 1), p1 = at(i), p2 = at(i + 1), p3 = at(i + 2);
+  const double c1 = 0.5 * (p2 - p0), c2 = p0 - 2.5 * p1 + 2 * p2 - 0.5 * p3,
+               c3 = 0.5 * (p3 - p0) + 1.5 * (p1 - p2);
+  value = p1 + t * (c1 + t * (c2 + t * c3));
+  slope = c1 + t * (2 * c2 + 3 * t * c3);
+}
+
+// Subpixel refinement of the shift of band b against band a by Gauss-Newton
+// on the sum of squared colour differences (eq. 3-1 squared), b read with
+// cubic interpolation. Linear interpolation of one band (the
+// golden-section fit) smooths it at fractional shifts only, which pulls the
+// minimum towards whole samples ("pixel locking", ~0.08 px here); a
+// cubic-interpolated least-squares step does not. Returns the start when
+// the step does not settle within +-1 sample of it.
+double RefineShiftLeastSquares(const ColourBand& a, const ColourBand& b, double start) {
+  const int na = a.size(), nb = b.size();
+  double s = start;
+  for (int iter = 0; iter < 8; ++iter) {
+    const int lo = std::max(1, static_cast<int>(std::ceil(-s)) + 1);
+    const int hi = std::min(na - 1, static_cast<int>(std::floor(nb - 2 - s)));
+    double jtj = 0, jtr = 0;
+    for (int i = lo; i < hi; ++i) {
+      double vb, gb, vg, gg, vr, gr;
+      CubicAt(b.b.data(), nb, i + s, vb, gb);
+      CubicAt(b.g.data(), nb, i + s, vg, gg);
+      CubicAt(b.r.data(), nb, i + s, vr, gr);
+      jtj += gb * gb + gg * gg + gr * gr;
+      jtr += gb * (a.b[i] - vb) + gg * (a.g[i] - vg) + gr * (a.r[i] - vr);
+    }
+    if (!(jtj > 0)) return start;
+    const double step = std::clamp(jtr / jtj, -0.5, 0.5);
+    s += step;
+    if (std::abs(s - start) > 1.0) return start;
+    if (std::abs(step) < 1e-4) break;
+  }
+  return s;
+}
+
+// Least-squares line shift = intercept + slope * (column - centre) through
+// the used strips (closed form; for the thesis's three equally spaced
+// strips it is intercept = mean, slope = (d2 - d0) / (c2 - c0)).
+struct LineFit {
+  double intercept = 0, slope = 0, residual = 0;
+  int used = 0;
+};
+LineFit FitLine(const std::vector<StripShift>& strips, double centre) {
+  LineFit fit;
+  double sx = 0, sd = 0;
+  for (const auto& s : strips)
+    if (s.used) {
+      sx += s.centre_column - centre;
+      sd += s.shift_px;
+      ++fit.used;
+    }
+  if (fit.used < 2) return fit;
+  const double mx = sx / fit.used, md = sd / fit.used;
+  double sxx = 0, sxd = 0;
+  for (const auto& s : strips)
+    if (s.used) {
+      const double x = s.centre_column - centre - mx;
+      sxx += x * x;
+      sxd += x * (s.shift_px - md);
+    }
+  fit.slope = sxx > 0 ? sxd / sxx : 0.0;
+  fit.intercept = md - fit.slope * mx;
+  if (fit.used > 2) {
+    double ss = 0;
+    for (const auto& s : strips)
+      if (s.used) {
+        const double r = s.shift_px - (fit.intercept + fit.slope * (s.centre_column - centre));
+        ss += r * r;
+      }
+    fit.residual = std::sqrt(ss / (fit.used - 2));
+  }
+  return fit;
+}
+
+void CheckPair(const cv::Mat& left, const cv::Mat& right) {
+  if (left.type() != CV_8UC3 || right.type() != CV_8UC3)
+    throw std::invalid_argument("EstimateRegistration: images must be 8-bit colour (CV_8UC3)");
+  if (left.size() != right.size())
+    throw std::invalid_argument("EstimateRegistration: left image is " +
+                                std::to_string(left.cols) + "x" + std::to_string(left.rows) +
+                                ", right " + std::to_string(right.cols) + "x" +
+                                std::to_string(right.rows));
+  if (left.cols < 8 || left.rows < 8)
+    throw std::invalid_argument("EstimateRegistration: images must be at least 8x8");
+}
+
+}  // namespace
+
+std::string RegistrationOptions::Check() const {
+  if (strips < 2) return "strips: must be >= 2 (a line needs two points)";
+  if (sub_strips < 1) return "sub_strips: must be >= 1";
+  if (!(search_fraction > 0 && search_fraction <= 0.5))
+    return "search_fraction: must be in (0, 0.5]";
+  if (refine_passes < 0) return "refine_passes: must be >= 0";
+  if (refine_radius_px < 1) return "refine_radius_px: must be >= 1";
+  if (!(texture_min_levels >= 0 && texture_good_levels > texture_min_levels))
+    return "texture_good_levels: must exceed texture_min_levels >= 0";
+  if (!(valley_good_depth > 0 && valley_good_depth <= 1)) return "valley_good_depth: must be in (0, 1]";
+  if (!(uniqueness_good >= 0 && uniqueness_max > uniqueness_good && uniqueness_max <= 1))
+    return "uniqueness_max: must be in (uniqueness_good, 1], uniqueness_good >= 0";
+  if (!(agreement_scale_px > 0)) return "agreement_scale_px: must be > 0";
+  if (!(min_strip_confidence >= 0 && min_strip_confidence < 1))
+    return "min_strip_confidence: must be in [0, 1)";
+  if (const std::string e = points.Check(); !e.empty()) return "points." + e;
+  if (point_rounds < 1) return "point_rounds: must be >= 1";
+  if (!(point_scatter_px > 0)) return "point_scatter_px: must be > 0";
+  return {};
+}
+
+RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
+                                          const RegistrationOptions& options,
+                                          RegistrationWorkspace& ws) {
+  CheckPair(left, right);
+  if (const std::string e = options.Check(); !e.empty())
+    throw std::invalid_argument("RegistrationOptions." + e);
+  const int width = left.cols, rows = left.rows;
+  const int strips = std::min(options.strips, width);
+  const double centre = 0.5 * (width - 1);
+  const int max_shift = std::max(1, static_cast<int>(std::lround(options.search_fraction * rows)));
+
+  // Sub-strip layout: strip k is columns [k W / n, (k+1) W / n) (thesis:
+  // three equal vertical strips), cut again into equal sub-strips.
+  int sub = options.sub_strips;
+  for (int k = 0; k < strips; ++k)
+    sub = std::min(sub, (k + 1) * width / strips - k * width / strips);
+  sub = std::max(sub, 1);
+  ws.left_sub.resize(static_cast<size_t>(strips) * sub);
+  ws.right_sub.resize(ws.left_sub.size());
+  ws.strips.resize(strips);
+  std::vector<int>& x0s = ws.sub_x0;
+  x0s.resize(ws.left_sub.size());
+  for (int k = 0; k < strips; ++k) {
+    StripShift& s = ws.strips[k];
+    s = StripShift{};
+    s.x0 = k * width / strips;
+    s.x1 = (k + 1) * width / strips;
+    s.centre_column = 0.5 * (s.x0 + s.x1 - 1);
+    for (int j = 0; j < sub; ++j) {
+      const int a = s.x0 + j * (s.x1 - s.x0) / sub, b = s.x0 + (j + 1) * (s.x1 - s.x0) / sub;
+      const size_t idx = static_cast<size_t>(k) * sub + j;
+      x0s[idx] = a;
+      VerticalColourBand(left, cv::Rect(a, 0, b - a, rows), ws.left_sub[idx]);
+      VerticalColourBand(right, cv::Rect(a, 0, b - a, rows), ws.right_sub[idx]);
+    }
+  }
+
+  ColourCrossOptions cross;
+  cross.min_shift = -max_shift;
+  cross.max_shift = max_shift;
+  cross.min_overlap = std::max(1, rows / 2);
+  cross.subpixel = options.subpixel;
+
+  // Pass 1: the thesis's matching of whole strips (no de-rolling).
+  for (int k = 0; k < strips; ++k) {
+    StripShift& s = ws.strips[k];
+    const size_t base = static_cast<size_t>(k) * sub;
+    CombineSubBands(&ws.right_sub[base], &x0s[base], sub, s.x1, s.centre_column, 0.0, options.taper, rows,
+                    ws.right_band);
+    CombineSubBands(&ws.left_sub[base], &x0s[base], sub, s.x1, s.centre_column, 0.0, options.taper, rows,
+                    ws.left_band);
+    const ColourCrossResult r = ColourCrossOptimize(ws.right_band, ws.left_band, cross, ws.cross);
+    s.texture_levels = BandTexture(ws.right_band);
+    if (!r.valid) continue;
+    s.shift_px = options.least_squares_subpixel
+                     ? RefineShiftLeastSquares(ws.right_band, ws.left_band, r.shift_subpx)
+                     : r.shift_subpx;
+    s.error = r.error;
+    s.uniqueness_ratio = r.uniqueness_ratio;
+    ws.sorted.clear();
+    for (double e : ws.cross.errors)
+      if (std::isfinite(e)) ws.sorted.push_back(e);
+    double median = r.error;
+    if (!ws.sorted.empty()) {
+      auto mid = ws.sorted.begin() + static_cast<std::ptrdiff_t>(ws.sorted.size() / 2);
+      std::nth_element(ws.sorted.begin(), mid, ws.sorted.end());
+      median = *mid;
+    }
+    s.valley_depth = median > 0 ? (median - r.error) / median : 0.0;
+    // A minimum at the end of the search range may have a better one
+    // beyond it: not an estimate.
+    const bool at_end = r.shift <= cross.min_shift || r.shift >= cross.max_shift;
+    s.confidence =
+        at_end ? 0.0
+               : Ramp(s.texture_levels, options.texture_min_levels, options.texture_good_levels) *
+                     Ramp(s.valley_depth, 0.0, options.valley_good_depth) *
+                     Ramp(s.uniqueness_ratio, options.uniqueness_max, options.uniqueness_good);
+    s.used = s.confidence >= options.min_strip_confidence && s.confidence > 0;
+  }
+  LineFit fit = FitLine(ws.strips, centre);
+
+  // Refinement: re-read the left sub-bands along the fitted slope (the
+  // roll's slant inside each strip blurs its band) and match each strip
+  // again near its shift.
+  for (int pass = 0; pass < options.refine_passes && fit.used >= 2 && sub > 1; ++pass) {
+    for (int k = 0; k < strips; ++k) {
+      StripShift& s = ws.strips[k];
+      if (!s.used) continue;
+      const size_t base = static_cast<size_t>(k) * sub;
+      CombineSubBands(&ws.right_sub[base], &x0s[base], sub, s.x1, s.centre_column, 0.0, options.taper, rows,
+                      ws.right_band);
+      CombineSubBands(&ws.left_sub[base], &x0s[base], sub, s.x1, s.centre_column, fit.slope, options.taper, rows,
+                      ws.left_band);
+      ColourCrossOptions near = cross;
+      const int whole = static_cast<int>(std::lround(s.shift_px));
+      near.min_shift = std::max(cross.min_shift, whole - options.refine_radius_px);
+      near.max_shift = std::min(cross.max_shift, whole + options.refine_radius_px);
+      const ColourCrossResult r = ColourCrossOptimize(ws.right_band, ws.left_band, near, ws.cross);
+      if (!r.valid) continue;
+      s.shift_px = options.least_squares_subpixel
+                       ? RefineShiftLeastSquares(ws.right_band, ws.left_band, r.shift_subpx)
+                       : r.shift_subpx;
+      s.error = r.error;
+    }
+    fit = FitLine(ws.strips, centre);
+  }
+
+  RegistrationEstimate est;
+  est.strips.assign(ws.strips.begin(), ws.strips.end());
+  est.strips_used = fit.used;
+  if (fit.used < 2) return est;  // no usable estimate: confidence 0
+  // How much structure the pair has to register on: the weakest strip
+  // that entered the fit (texture, depth and uniqueness of its minimum).
+  double weakest = 1.0;
+  for (const auto& s : ws.strips)
+    if (s.used) weakest = std::min(weakest, s.confidence);
+  est.residual_px = fit.residual;
+  est.shift_px = fit.intercept;
+  est.roll_deg = std::atan(fit.slope) / kDegToRad;
+  // How well the measurements agree with one shift and roll: the strips'
+  // residual about their line (three strips; two give an exact line and
+  // nothing to check it with)...
+  double agreement = std::exp(-std::pow(fit.residual / options.agreement_scale_px, 2)) *
+                     (fit.used == 2 ? 0.5 : 1.0);
+  if (options.point_refinement && weakest > 0) {
+    // Each round predicts the points' rows from the last estimate: the
+    // second starts within a tenth of a pixel and keeps the points the
+    // band estimate's error pushed out of reach.
+    PrepareRegistrationPoints(left, right, options.points, ws.points);
+    for (int round = 0; round < options.point_rounds; ++round) {
+      const PointRefinementResult r =
+          RefineRegistrationByPoints(est.shift_px, est.roll_deg, options.points, ws.points);
+      if (!r.valid) break;
+      est.point_fit = r;
+      est.refined = true;
+      est.shift_px = r.shift_px;
+      est.roll_deg = r.roll_deg;
+      est.residual_px = r.residual_px;
+    }
+    // ... or, once refined, the points': enough of them, most of them on
+    // one line, and little scatter about it. When the refinement failed the
+    // bands' answer stands, at half the confidence (it is good to about
+    // 0.3 px and 0.4 degrees, not to the refinement's precision).
+    if (est.refined) {
+      const PointRefinementResult& r = est.point_fit;
+      const double min_points = options.points.min_points;
+      agreement = Ramp(r.inliers, min_points, 3 * min_points) *
+                  Ramp(static_cast<double>(r.inliers) / std::max(1, r.points), 0.5, 0.8) *
+                  std::exp(-std::pow(r.residual_px / options.point_scatter_px, 2));
+    } else {
+      agreement *= 0.5;
+    }
+  }
+  est.confidence = weakest * agreement;
+  if (!(est.confidence > 0)) {
+    // No usable estimate (CONTRACT: confidence 0): report no correction.
+    est.confidence = 0;
+    est.shift_px = 0;
+    est.roll_deg = 0;
+  }
+  return est;
+}
+
+RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
+                                          const RegistrationOptions& options) {
+  RegistrationWorkspace ws;
+  return EstimateRegistration(left, right, options, ws);
+}
+
+cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size) {
+  const double cx = 0.5 * (size.width - 1), cy = 0.5 * (size.height - 1);
+  const double c = std::cos(roll_deg * kDegToRad), s = std::sin(roll_deg * kDegToRad);
+  // (x', y') = centre + R(roll) ((x, y) - centre) + (0, shift): a positive
+  // roll makes the matching left row grow with the column (CONTRACT).
+  return cv::Matx23d(c, -s, cx - c * cx + s * cy,  //
+                     s, c, cy - s * cx - c * cy + shift_px);
+}
+
+void HorizontalColourBandMapped(const cv::Mat& left, const cv::Rect& window,
+                                const cv::Matx23d& m, ColourBand& band) {
+  if (left.type() != CV_8UC3)
+    throw std::invalid_argument("HorizontalColourBandMapped: image must be CV_8UC3");
+  if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0 ||
+      window.x + window.width > left.cols || window.y + window.height > left.rows)
+    throw std::invalid_argument("HorizontalColourBandMapped: window outside the image or empty");
+  band.resize(window.width);
+  std::fill(band.b.begin(), band.b.end(), 0.0f);
+  std::fill(band.g.begin(), band.g.end(), 0.0f);
+  std::fill(band.r.begin(), band.r.end(), 0.0f);
+  const float xmax = static_cast<float>(left.cols - 1), ymax = static_cast<float>(left.rows - 1);
+  const size_t step = left.step[0];
+  const uint8_t* data = left.data;
+  for (int y = window.y; y < window.y + window.height; ++y) {
+    // Along a row of the aligned frame the source point moves by the
+    // matrix's first column per pixel.
+    double sx = m(0, 0) * window.x + m(0, 1) * y + m(0, 2);
+    double sy = m(1, 0) * window.x + m(1, 1) * y + m(1, 2);
+    for (int i = 0; i < window.width; ++i, sx += m(0, 0), sy += m(1, 0)) {
+      const float fx = std::clamp(static_cast<float>(sx), 0.0f, xmax);
+      const float fy = std::clamp(static_cast<float>(sy), 0.0f, ymax);
+      const int x0 = std::min(static_cast<int>(fx), left.cols - 2 < 0 ? 0 : left.cols - 2);
+      const int y0 = std::min(static_cast<int>(fy), left.rows - 2 < 0 ? 0 : left.rows - 2);
+      const float ax = fx - x0, ay = fy - y0;
+      const uint8_t* p = data + y0 * step + 3 * x0;
+      const uint8_t* q = p + step;
+      const float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
+      band.b[i] += w00 * p[0] + w01 * p[3] + w10 * q[0] + w11 * q[3];
+      band.g[i] += w00 * p[1] + w01 * p[4] + w10 * q[1] + w11 * q[4];
+      band.r[i] += w00 * p[2] + w01 * p[5] + w10 * q[2] + w11 * q[5];
+    }
+  }
+  const float scale = 1.0f / static_cast<float>(window.height);
+  for (int i = 0; i < window.width; ++i) {
+    band.b[i] *= scale;
+    band.g[i] *= scale;
+    band.r[i] *= scale;
+  }
+}
+
+void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned,
+                       cv::Mat& aligned) {
+  if (left.empty()) throw std::invalid_argument("WarpLeftToAligned: empty image");
+  aligned.create(left.size(), left.type());
+  cv::warpAffine(left, aligned, cv::Mat(left_from_aligned), left.size(),
+                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+}
+
+std::string RegistrarOptions::Check() const {
+  if (const std::string e = estimate.Check(); !e.empty()) return "estimate." + e;
+  if (!(min_confidence >= 0 && min_confidence <= 1)) return "min_confidence: must be in [0, 1]";
+  if (!(smoothing_gain > 0 && smoothing_gain <= 1)) return "smoothing_gain: must be in (0, 1]";
+  if (!(reset_jump_px > 0)) return "reset_jump_px: must be > 0";
+  return {};
+}
+
+Registrar::Registrar(const RegistrarOptions& options) : options_(options) {
+  if (const std::string e = options_.Check(); !e.empty())
+    throw std::invalid_argument("RegistrarOptions." + e);
+}
+
+void Registrar::Reset() { state_ = RegistrationState{}; }
+
+const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& right) {
+  state_.frame = EstimateRegistration(left, right, options_.estimate, workspace_);
+  ++state_.frames;
+  const RegistrationEstimate& e = state_.frame;
+  state_.held = e.confidence < options_.min_confidence || !e.valid();
+  if (state_.held) return state_;
+  if (!state_.have_good) {
+    state_.shift_px = e.shift_px;
+    state_.roll_deg = e.roll_deg;
+    state_.have_good = true;
+    return state_;
+  }
+  // Compare in pixels at the outer columns, where a roll change shows most.
+  const double half = 0.5 * (left.cols - 1);
+  const double jump =
+      std::abs(e.shift_px - state_.shift_px) +
+      std::abs(std::tan(e.roll_deg * kDegToRad) - std::tan(state_.roll_deg * kDegToRad)) * half;
+  const double gain = jump > options_.reset_jump_px ? 1.0 : options_.smoothing_gain * e.confidence;
+  state_.shift_px += gain * (e.shift_px - state_.shift_px);
+  state_.roll_deg += gain * (e.roll_deg - state_.roll_deg);
+  return state_;
+}
+
+}  // namespace raven
