@@ -42,6 +42,15 @@ void VerticalColourBand(const cv::Mat& image, const cv::Rect& strip, ColourBand&
 // window.x + i over the window's rows.
 void HorizontalColourBand(const cv::Mat& image, const cv::Rect& window, ColourBand& band);
 
+// Registration applied the thesis's way (4.2): the image is never altered,
+// coordinates are transformed when it is read. Mean colour of the rows
+// [window.y, window.y + window.height) of the ALIGNED left image for each
+// column of the window, each pixel read from `left` at
+// left_from_aligned * (x, y) (raven/preprocess LeftFromAligned), bilinear,
+// clamped to the border. Same layout as HorizontalColourBand.
+void HorizontalColourBandMapped(const cv::Mat& left, const cv::Rect& window,
+                                const cv::Matx23d& left_from_aligned, ColourBand& band);
+
 // eq. 3-1: sqrt((r_a - r_b)^2 + (g_a - g_b)^2 + (b_a - b_b)^2).
 inline float ColourDistance(const ColourBand& a, int i, const ColourBand& b, int j);
 

@@ -57,7 +57,8 @@ ColourBalance EstimateColourBalance(const cv::Mat& left, const cv::Mat& right) {
 WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
                                       const cv::Rect& window, const CorrespondenceOptions& options,
                                       const ColourBalance& balance,
-                                      CorrespondenceWorkspace& workspace) {
+                                      CorrespondenceWorkspace& workspace,
+                                      const cv::Matx23d* left_from_aligned) {
   WindowCorrespondence result;
   const int width = right.cols;
   // Perspective constraint (3.6): the left band runs from the window's left
@@ -69,8 +70,11 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
   // The search band needs only reach as far as the largest shift.
   const int search_width = window.width + max_shift;
   HorizontalColourBand(right, window, workspace.window_band);
-  HorizontalColourBand(left, cv::Rect(window.x, window.y, search_width, window.height),
-                       workspace.search_band);
+  const cv::Rect search(window.x, window.y, search_width, window.height);
+  if (left_from_aligned != nullptr)
+    HorizontalColourBandMapped(left, search, *left_from_aligned, workspace.search_band);
+  else
+    HorizontalColourBand(left, search, workspace.search_band);
   if (options.colour_balance) ApplyGains(workspace.search_band, balance);
 
   ColourCrossOptions cross;
@@ -98,7 +102,7 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
 
 void CorrespondWindows(const cv::Mat& left, const cv::Mat& right, std::span<const cv::Rect> windows,
                        const CorrespondenceOptions& options, std::vector<WindowCorrespondence>& out,
-                       CorrespondenceWorkspace& workspace) {
+                       CorrespondenceWorkspace& workspace, const cv::Matx23d* left_from_aligned) {
   CheckImages(left, right);
   if (const std::string e = options.Check(); !e.empty())
     throw std::invalid_argument("CorrespondenceOptions: " + e);
@@ -111,7 +115,7 @@ void CorrespondWindows(const cv::Mat& left, const cv::Mat& right, std::span<cons
     if (w.width <= 0 || w.height <= 0 || (w & image) != w)
       throw std::invalid_argument("CorrespondWindows: window " + std::to_string(i) +
                                   " outside the image or empty");
-    out[i] = CorrespondWindow(left, right, w, options, balance, workspace);
+    out[i] = CorrespondWindow(left, right, w, options, balance, workspace, left_from_aligned);
   }
 }
 

@@ -79,14 +79,19 @@ struct CorrespondenceWorkspace {
 // Corresponds every window (right-image pixels, inside the image) against
 // the left image. left and right: CV_8UC3, same size. `out` gets one entry
 // per window, in order. Throws std::invalid_argument on bad images/options.
+// left_from_aligned (optional): the registration correction applied the
+// thesis's way (4.2), as a coordinate transform when the left band is read
+// (HorizontalColourBandMapped); null reads `left` as it is.
 void CorrespondWindows(const cv::Mat& left, const cv::Mat& right, std::span<const cv::Rect> windows,
                        const CorrespondenceOptions& options, std::vector<WindowCorrespondence>& out,
-                       CorrespondenceWorkspace& workspace);
+                       CorrespondenceWorkspace& workspace,
+                       const cv::Matx23d* left_from_aligned = nullptr);
 
 // One window; `balance` from EstimateColourBalance (or identity).
 WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
                                       const cv::Rect& window, const CorrespondenceOptions& options,
                                       const ColourBalance& balance,
-                                      CorrespondenceWorkspace& workspace);
+                                      CorrespondenceWorkspace& workspace,
+                                      const cv::Matx23d* left_from_aligned = nullptr);
 
 }  // namespace raven

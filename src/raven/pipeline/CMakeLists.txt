@@ -4,6 +4,6 @@ raven_add_library(raven_pipeline
     raven_pipeline.cc
     runner.cc
   PUBLIC_LINK_LIBS
-    raven_core raven_io raven_features raven_cluster raven_match raven_range
+    raven_core raven_io raven_preprocess raven_features raven_cluster raven_match raven_range
     raven_source raven_view opencv_videoio
 )

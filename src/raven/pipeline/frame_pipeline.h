@@ -15,7 +15,8 @@ namespace raven {
 // Milliseconds spent in each stage of the last Process(). A pipeline whose
 // stages differ maps its own onto these (its header says how).
 struct StageTimings {
-  double rectify_ms = 0, features_ms = 0, zoom_ms = 0, correspondence_ms = 0, depth_ms = 0;
+  double rectify_ms = 0, registration_ms = 0, features_ms = 0, zoom_ms = 0, correspondence_ms = 0,
+         depth_ms = 0;
   double total_ms = 0;
 };
 
@@ -31,10 +32,21 @@ struct PipelineCounts {
   int detections = 0;
 };
 
+// What registration preprocessing (thesis 3.4) did to this frame.
+struct RegistrationReport {
+  bool ran = false;           // registration is on for this frame
+  bool estimated = false;     // an estimate was made this frame (not every frame: estimate_every)
+  bool applied = false;       // the correction was applied to the left image
+  bool held = false;          // this frame's estimate was not trusted: last good value kept
+  double shift_px = 0, roll_deg = 0;  // the correction applied (CONTRACT `register` convention)
+  double confidence = 0;      // of this frame's own estimate
+};
+
 struct PipelineFrameResult {
   std::vector<Detection> detections;  // CONTRACT detection objects (label null)
   StageTimings timings;
   PipelineCounts counts;
+  RegistrationReport registration;
 };
 
 class FramePipeline {

@@ -17,6 +17,8 @@ double MsSince(Clock::time_point start) {
 }  // namespace
 
 std::string RavenPipelineOptions::Check() const {
+  if (std::string e = registration.Check(); !e.empty()) return "registration." + e;
+  if (!(auto_min_correction_px >= 0)) return "auto_min_correction_px: must be >= 0";
   if (std::string e = features.Check(); !e.empty()) return "features." + e;
   if (!zoom_for_width)
     if (std::string e = zoom.Check(); !e.empty()) return "zoom." + e;
@@ -36,7 +38,7 @@ double RigFocalLengthPx(const Rig& rig) {
 }
 
 RavenPipeline::RavenPipeline(const Rig& rig, const RavenPipelineOptions& options)
-    : rig_(rig), options_(options) {
+    : rig_(rig), options_(options), registrar_(options.registration) {
   if (const std::string e = rig.Check(); !e.empty()) throw std::invalid_argument("rig: " + e);
   if (const std::string e = options.Check(); !e.empty())
     throw std::invalid_argument("pipeline options: " + e);
@@ -92,6 +94,41 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
   }
   t.rectify_ms = MsSince(stage);
 
+  // Registration preprocessing (3.4): estimate the vertical shift and roll
+  // of the left image and remove them before anything reads it.
+  stage = Clock::now();
+  const cv::Matx23d* left_map = nullptr;
+  RegistrationReport& reg = result.registration;
+  reg = RegistrationReport{};
+  const bool estimate =
+      options_.preprocess == PreprocessMode::kOn ||
+      (options_.preprocess == PreprocessMode::kAuto && !geometry_->NeedsRectification());
+  if (estimate) {
+    const RegistrationState& s = registrar_.Update(*left_used_, *right_used_);
+    reg.ran = true;
+    reg.estimated = s.estimated;
+    reg.held = s.held;
+    reg.confidence = s.frame.confidence;
+    const double half = 0.5 * (left_used_->cols - 1);
+    const double size =
+        std::abs(s.shift_px) + std::abs(std::tan(s.roll_deg * std::numbers::pi / 180)) * half;
+    const bool apply = s.have_good && (options_.preprocess == PreprocessMode::kOn ||
+                                       size >= options_.auto_min_correction_px);
+    if (apply) {
+      reg.applied = true;
+      reg.shift_px = s.shift_px;
+      reg.roll_deg = s.roll_deg;
+      left_from_aligned_ = LeftFromAligned(s.shift_px, s.roll_deg, left_used_->size());
+      if (options_.registration_apply == RegistrationApply::kWarp) {
+        WarpLeftToAligned(*left_used_, left_from_aligned_, left_aligned_);
+        left_used_ = &left_aligned_;
+      } else {
+        left_map = &left_from_aligned_;
+      }
+    }
+  }
+  t.registration_ms = MsSince(stage);
+
   stage = Clock::now();
   const ContrastResult contrast =
       ExtractContrastFeatures(*right_used_, options_.features, features_, contrast_workspace_);
@@ -138,7 +175,7 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
 
   stage = Clock::now();
   CorrespondWindows(*left_used_, *right_used_, window_rects_, options_.correspondence,
-                    correspondences_, correspondence_workspace_);
+                    correspondences_, correspondence_workspace_, left_map);
   ranged_in_.clear();
   for (size_t i = 0; i < correspondences_.size(); ++i) {
     const WindowCorrespondence& c = correspondences_[i];

@@ -25,11 +25,32 @@
 #include "raven/io/records.h"
 #include "raven/match/feature_group_correspondence.h"
 #include "raven/pipeline/frame_pipeline.h"
+#include "raven/preprocess/registration.h"
 #include "raven/range/depth_mapping.h"
 
 namespace raven {
 
+// Registration preprocessing (thesis 3.4, Figure 3.1's first stage).
+enum class PreprocessMode {
+  kOff,   // images used as they come
+  kOn,    // estimate every frame, apply the Registrar's correction
+  kAuto,  // as kOn for rigs without an OpenCV calibration (whose
+          // rectification already aligns the rows: there, off); a correction
+          // under auto_min_correction_px is not applied
+};
+// How the correction is applied: as the thesis did, transforming the left
+// image's coordinates when correspondence reads it (4.2), or by warping the
+// left image once per frame.
+enum class RegistrationApply { kWarp, kOnRead };
+
 struct RavenPipelineOptions {
+  PreprocessMode preprocess = PreprocessMode::kAuto;
+  RegistrationApply registration_apply = RegistrationApply::kWarp;
+  RegistrarOptions registration;
+  // kAuto applies a correction only when it moves some row by at least
+  // this many pixels (|shift| + |tan roll| (W-1)/2): the cost of applying
+  // buys nothing below the estimate's own precision (~0.05 px).
+  double auto_min_correction_px = 0.1;
   ContrastOptions features;          // scheme (d), the thesis's choice
   // Overlapping windows are kept apart by default (OverlapMerge::kNone):
   // measured on the `raven` drive, confidence of detection 0.05 with the
@@ -86,6 +107,8 @@ class RavenPipeline final : public FramePipeline {
   const HistogramZoomResult& zoom() const { return zoom_; }
   const StereoGeometry& geometry() const { return *geometry_; }
   const RavenPipelineOptions& options() const { return options_; }
+  // The registration state after the last Process() (empty when off).
+  const RegistrationState& registration() const { return registrar_.state(); }
 
  private:
   Rig rig_;
@@ -93,6 +116,9 @@ class RavenPipeline final : public FramePipeline {
   std::unique_ptr<StereoGeometry> geometry_;
   // Buffers reused frame to frame.
   cv::Mat left_rectified_, right_rectified_;
+  Registrar registrar_;
+  cv::Mat left_aligned_;
+  cv::Matx23d left_from_aligned_;
   const cv::Mat* left_used_ = nullptr;
   const cv::Mat* right_used_ = nullptr;
   FeatureSet features_;

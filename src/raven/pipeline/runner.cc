@@ -63,7 +63,8 @@ class VideoSink {
 };
 
 nlohmann::json TimingsJson(const StageTimings& t) {
-  return {{"rectify", t.rectify_ms}, {"features", t.features_ms}, {"zoom", t.zoom_ms},
+  return {{"rectify", t.rectify_ms}, {"registration", t.registration_ms},
+          {"features", t.features_ms}, {"zoom", t.zoom_ms},
           {"correspondence", t.correspondence_ms}, {"depth", t.depth_ms}, {"total", t.total_ms}};
 }
 
@@ -116,6 +117,7 @@ RunSummary RunPipeline(StereoSource& source, FramePipeline& pipeline, const RunO
     summary.detections += static_cast<int64_t>(out.objects.size());
     StageTimings& m = summary.stage_ms_mean;
     m.rectify_ms += result.timings.rectify_ms;
+    m.registration_ms += result.timings.registration_ms;
     m.features_ms += result.timings.features_ms;
     m.zoom_ms += result.timings.zoom_ms;
     m.correspondence_ms += result.timings.correspondence_ms;
@@ -124,6 +126,14 @@ RunSummary RunPipeline(StereoSource& source, FramePipeline& pipeline, const RunO
     if (detections.is_open()) {
       nlohmann::json line = ToJson(out);
       if (options.stage_timings) line["timings_ms"] = TimingsJson(result.timings);
+      if (result.registration.ran) {
+        // An extension key (CONTRACT allows more keys): the registration
+        // correction applied to this frame, in `raven register`'s convention.
+        const RegistrationReport& r = result.registration;
+        line["registration"] = {{"shift_px", r.shift_px}, {"roll_deg", r.roll_deg},
+                                {"confidence", r.confidence}, {"applied", r.applied},
+                                {"estimated", r.estimated}, {"held", r.held}};
+      }
       WriteJsonLine(detections, line);
       if (!detections) throw std::runtime_error(options.detections_path + ": write failed");
     }
@@ -146,6 +156,7 @@ RunSummary RunPipeline(StereoSource& source, FramePipeline& pipeline, const RunO
     const double n = static_cast<double>(latencies.size());
     StageTimings& m = summary.stage_ms_mean;
     m.rectify_ms /= n;
+    m.registration_ms /= n;
     m.features_ms /= n;
     m.zoom_ms /= n;
     m.correspondence_ms /= n;

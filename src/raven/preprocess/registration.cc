@@ -397,47 +397,6 @@ cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size) {
                      s, c, cy - s * cx - c * cy + shift_px);
 }
 
-void HorizontalColourBandMapped(const cv::Mat& left, const cv::Rect& window,
-                                const cv::Matx23d& m, ColourBand& band) {
-  if (left.type() != CV_8UC3)
-    throw std::invalid_argument("HorizontalColourBandMapped: image must be CV_8UC3");
-  if (window.width <= 0 || window.height <= 0 || window.x < 0 || window.y < 0 ||
-      window.x + window.width > left.cols || window.y + window.height > left.rows)
-    throw std::invalid_argument("HorizontalColourBandMapped: window outside the image or empty");
-  band.resize(window.width);
-  std::fill(band.b.begin(), band.b.end(), 0.0f);
-  std::fill(band.g.begin(), band.g.end(), 0.0f);
-  std::fill(band.r.begin(), band.r.end(), 0.0f);
-  const float xmax = static_cast<float>(left.cols - 1), ymax = static_cast<float>(left.rows - 1);
-  const size_t step = left.step[0];
-  const uint8_t* data = left.data;
-  for (int y = window.y; y < window.y + window.height; ++y) {
-    // Along a row of the aligned frame the source point moves by the
-    // matrix's first column per pixel.
-    double sx = m(0, 0) * window.x + m(0, 1) * y + m(0, 2);
-    double sy = m(1, 0) * window.x + m(1, 1) * y + m(1, 2);
-    for (int i = 0; i < window.width; ++i, sx += m(0, 0), sy += m(1, 0)) {
-      const float fx = std::clamp(static_cast<float>(sx), 0.0f, xmax);
-      const float fy = std::clamp(static_cast<float>(sy), 0.0f, ymax);
-      const int x0 = std::min(static_cast<int>(fx), left.cols - 2 < 0 ? 0 : left.cols - 2);
-      const int y0 = std::min(static_cast<int>(fy), left.rows - 2 < 0 ? 0 : left.rows - 2);
-      const float ax = fx - x0, ay = fy - y0;
-      const uint8_t* p = data + y0 * step + 3 * x0;
-      const uint8_t* q = p + step;
-      const float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
-      band.b[i] += w00 * p[0] + w01 * p[3] + w10 * q[0] + w11 * q[3];
-      band.g[i] += w00 * p[1] + w01 * p[4] + w10 * q[1] + w11 * q[4];
-      band.r[i] += w00 * p[2] + w01 * p[5] + w10 * q[2] + w11 * q[5];
-    }
-  }
-  const float scale = 1.0f / static_cast<float>(window.height);
-  for (int i = 0; i < window.width; ++i) {
-    band.b[i] *= scale;
-    band.g[i] *= scale;
-    band.r[i] *= scale;
-  }
-}
-
 void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned,
                        cv::Mat& aligned) {
   if (left.empty()) throw std::invalid_argument("WarpLeftToAligned: empty image");
@@ -451,6 +410,7 @@ std::string RegistrarOptions::Check() const {
   if (!(min_confidence >= 0 && min_confidence <= 1)) return "min_confidence: must be in [0, 1]";
   if (!(smoothing_gain > 0 && smoothing_gain <= 1)) return "smoothing_gain: must be in (0, 1]";
   if (!(reset_jump_px > 0)) return "reset_jump_px: must be > 0";
+  if (estimate_every < 1) return "estimate_every: must be >= 1";
   return {};
 }
 
@@ -459,11 +419,21 @@ Registrar::Registrar(const RegistrarOptions& options) : options_(options) {
     throw std::invalid_argument("RegistrarOptions." + e);
 }
 
-void Registrar::Reset() { state_ = RegistrationState{}; }
+void Registrar::Reset() {
+  state_ = RegistrationState{};
+  since_estimate_ = 0;
+}
 
 const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& right) {
-  state_.frame = EstimateRegistration(left, right, options_.estimate, workspace_);
   ++state_.frames;
+  state_.estimated = !state_.have_good || since_estimate_ + 1 >= options_.estimate_every;
+  if (!state_.estimated) {
+    ++since_estimate_;
+    state_.held = true;
+    return state_;
+  }
+  since_estimate_ = 0;
+  state_.frame = EstimateRegistration(left, right, options_.estimate, workspace_);
   const RegistrationEstimate& e = state_.frame;
   state_.held = e.confidence < options_.min_confidence || !e.valid();
   if (state_.held) return state_;

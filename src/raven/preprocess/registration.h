@@ -165,13 +165,9 @@ RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& ri
 // cv::warpAffine with WARP_INVERSE_MAP and for coordinate transforms.
 cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size);
 
-// The thesis's way (4.2): the image is never altered, coordinates are
-// transformed when it is read. Mean colour of the rows [window.y,
-// window.y + window.height) of the ALIGNED left image for each column of
-// the window, each pixel read from `left` at left_from_aligned * (x, y),
-// bilinear, clamped to the border. Same layout as HorizontalColourBand.
-void HorizontalColourBandMapped(const cv::Mat& left, const cv::Rect& window,
-                                const cv::Matx23d& left_from_aligned, ColourBand& band);
+// The thesis's way of applying it (4.2), transforming coordinates when the
+// image is read, is HorizontalColourBandMapped (raven/band/colour_band.h),
+// which feature group correspondence uses.
 
 // The alternative: warp the left image once into the right's row frame
 // (bilinear, border replicated). `aligned` is reallocated only when its
@@ -195,6 +191,11 @@ struct RegistrarOptions {
   // A good estimate further than this from the applied correction (pixels
   // at the image's outer columns) resets the smoothing: the rig was knocked.
   double reset_jump_px = 3.0;
+  // Estimate on one frame in this many and hold the correction in between
+  // (once a good estimate exists; until then every frame is tried). A
+  // rig's misalignment drifts over minutes, not frames: 10 at 30 fps
+  // re-estimates three times a second at a tenth of the cost.
+  int estimate_every = 1;
   std::string Check() const;
 };
 
@@ -203,6 +204,7 @@ struct RegistrationState {
   double shift_px = 0;            // the correction applied to this frame
   double roll_deg = 0;
   bool held = false;              // this frame's estimate was not trusted
+  bool estimated = false;         // an estimate was made this frame (see estimate_every)
   bool have_good = false;         // some frame so far gave a good estimate
   int frames = 0;
 };
@@ -219,6 +221,7 @@ class Registrar {
   RegistrarOptions options_;
   RegistrationWorkspace workspace_;
   RegistrationState state_;
+  int since_estimate_ = 0;  // frames since the last estimate
 };
 
 }  // namespace raven

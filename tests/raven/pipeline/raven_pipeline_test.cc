@@ -66,6 +66,82 @@ TEST(RavenPipeline, FindsTheSuvOnTheIdealDrive) {
   EXPECT_LT(worst_range_error, 0.5);
 }
 
+// Issue 4: a misaligned rig with registration preprocessing finds the SUV
+// as often as the aligned rig does, and clearly less often without it.
+int SuvFramesFound(double shift_px, double roll_deg, PreprocessMode mode,
+                   RegistrationApply apply = RegistrationApply::kWarp) {
+  sim::SimulationOptions options = sim::ScenarioOptions("raven");
+  options.frames = 60;
+  options.aa = 2;
+  options.left_misalignment.shift_px = shift_px;
+  options.left_misalignment.roll_deg = roll_deg;
+  sim::Simulator simulator(options);
+  RavenPipelineOptions po;
+  po.preprocess = mode;
+  po.registration_apply = apply;
+  RavenPipeline pipeline(simulator.NominalRig(), po);
+  PipelineFrameResult result;
+  sim::RenderedStereoFrame frame;
+  int found = 0;
+  for (int f = 20; f < 60; f += 4) {
+    simulator.Render(f, &frame);
+    pipeline.Process(frame.left, frame.right, result);
+    EXPECT_EQ(result.registration.ran, mode != PreprocessMode::kOff);
+    const TruthObject* suv = FindById(frame.truth, "suv-1");
+    if (!suv) continue;
+    for (const Detection& d : result.detections)
+      if (ContainedFraction(d.bbox, suv->bbox) >= 0.5 &&
+          std::abs(d.disparity_px - suv->disparity_px) <= 1.0) {
+        ++found;
+        break;
+      }
+  }
+  if (mode != PreprocessMode::kOff) {
+    EXPECT_TRUE(result.registration.applied);
+    EXPECT_NEAR(result.registration.shift_px, shift_px, 0.25);
+    EXPECT_NEAR(result.registration.roll_deg, roll_deg, 0.15);
+  }
+  return found;
+}
+
+TEST(RavenPipeline, RegistrationRestoresAMisalignedRig) {
+  const int aligned = SuvFramesFound(0, 0, PreprocessMode::kOff);
+  const int corrected = SuvFramesFound(4, 1.5, PreprocessMode::kOn);
+  const int on_read = SuvFramesFound(4, 1.5, PreprocessMode::kOn, RegistrationApply::kOnRead);
+  const int uncorrected = SuvFramesFound(4, 1.5, PreprocessMode::kOff);
+  EXPECT_GE(aligned, 8);
+  EXPECT_GE(corrected, aligned - 1);
+  EXPECT_GE(on_read, aligned - 1);
+  EXPECT_LT(uncorrected, aligned - 2);
+}
+
+TEST(RavenPipeline, AutoPreprocessingIsOffForCalibratedRigs) {
+  const sim::RenderedStereoFrame frame = sim::RenderStereoFrame(sim::ScenarioOptions("ideal"), 30);
+  Rig rig;
+  rig.image_width = frame.left.cols;
+  rig.image_height = frame.left.rows;
+  const double f = 0.5 * rig.image_width / std::tan(28.5 * M_PI / 180);
+  OpenCvCalibration cal;
+  cal.M1 = (cv::Mat_<double>(3, 3) << f, 0, 0.5 * (rig.image_width - 1), 0, f,
+            0.5 * (rig.image_height - 1), 0, 0, 1);
+  cal.M2 = cal.M1.clone();
+  cal.D1 = cv::Mat::zeros(1, 5, CV_64F);
+  cal.D2 = cal.D1.clone();
+  cal.R = cv::Mat::eye(3, 3, CV_64F);
+  cal.T = (cv::Mat_<double>(3, 1) << -rig.baseline_m, 0, 0);
+  rig.calibration = cal;
+  RavenPipeline calibrated(rig);
+  PipelineFrameResult result;
+  calibrated.Process(frame.left, frame.right, result);
+  EXPECT_FALSE(result.registration.ran);
+  rig.calibration.reset();
+  RavenPipeline plain(rig);
+  plain.Process(frame.left, frame.right, result);
+  EXPECT_TRUE(result.registration.ran);
+  // The ideal rig is aligned: auto applies nothing below 0.1 px.
+  EXPECT_FALSE(result.registration.applied);
+}
+
 TEST(RavenPipeline, ReportsStageTimesAndCounts) {
   const sim::RenderedStereoFrame frame = sim::RenderStereoFrame(sim::ScenarioOptions("raven"), 30);
   Rig rig;

@@ -95,8 +95,10 @@ INSTANTIATE_TEST_SUITE_P(RavenDrive, RegistrationAccuracy, testing::ValuesIn(Acc
 
 TEST(Registration, ThesisMethodIsWithinOnePixel) {
   // The thesis's preprocessor alone (three whole strips, whole-pixel
-  // shifts): its reported accuracy, +-1 px (4.2), at the strips.
-  const auto pair = RavenPair(0, 3, 10);
+  // shifts): its reported accuracy, +-1 px (4.2), at the strips, for the
+  // nearly aligned cameras it assumed (at 3 degrees the slant inside a whole
+  // strip takes it beyond that).
+  const auto pair = RavenPair(2, 1, 10);
   RegistrationOptions thesis;
   thesis.sub_strips = 1;
   thesis.taper = false;
@@ -107,7 +109,7 @@ TEST(Registration, ThesisMethodIsWithinOnePixel) {
   EXPECT_FALSE(t.refined);
   // The thesis's result: within +-1 px (4.2) at the strips.
   for (const auto& s : t.strips) {
-    const double truth = std::tan(3 * M_PI / 180) * (s.centre_column - 79.5);
+    const double truth = 2 + std::tan(1 * M_PI / 180) * (s.centre_column - 79.5);
     EXPECT_NEAR(s.shift_px, truth, 1.0);
   }
 }
