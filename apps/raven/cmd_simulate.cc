@@ -59,7 +59,7 @@ struct SimulateFlags {
   uint64_t seed = 1;
   double k1 = 0, k2 = 0, k3 = 0, p1 = 0, p2 = 0;
   double hfov = 0, vfov = 0, nominal_hfov = 0, nominal_vfov = 0;
-  double baseline = 0, camera_height = 0, roll = 0, shift = 0;
+  double baseline = 0, camera_height = 0, roll = 0, shift = 0, yaw = 0;
   std::string gain, gain_offset;
   double noise = 0, blur = 0, start_m = 0, end_m = 0;
   std::string preview;
@@ -151,6 +151,10 @@ Command AddSimulateCommand(CLI::App& root) {
                                "Left sensor roll about the image centre, degrees; + = the matching "
                                "left row grows with the column (ideal 0, raven 0.4)")
                    ->check(CLI::Range(-45.0, 45.0));
+  auto* yaw = app->add_option("--yaw-deg", flags->yaw,
+                              "Left camera turned about the vertical axis, degrees; + = towards "
+                              "the right, disparities shrink by about f tan(yaw) (default 0)")
+                  ->check(CLI::Range(-10.0, 10.0));
   auto* shift = app->add_option("--shift-px", flags->shift,
                                 "Left image vertical shift, pixels; + = content lower in the left "
                                 "image (ideal 0, raven 1.5). Convention of 'raven register'.")
@@ -207,6 +211,7 @@ Command AddSimulateCommand(CLI::App& root) {
     if (camera_height->count()) o.camera_height_m = f.camera_height;
     if (roll->count()) o.left_misalignment.roll_deg = f.roll;
     if (shift->count()) o.left_misalignment.shift_px = f.shift;
+    if (yaw->count()) o.left_misalignment.yaw_deg = f.yaw;
     if (gain->count()) o.left_effects.gain_rgb = *ParseTriple(f.gain);
     if (gain_offset->count()) o.left_effects.offset_rgb = *ParseTriple(f.gain_offset);
     for (sim::CameraEffects* e : {&o.left_effects, &o.right_effects}) {

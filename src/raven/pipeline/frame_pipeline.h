@@ -40,6 +40,7 @@ struct RegistrationReport {
   bool held = false;          // this frame's estimate was not trusted: last good value kept
   double shift_px = 0, roll_deg = 0;  // the correction applied (CONTRACT `register` convention)
   double confidence = 0;      // of this frame's own estimate
+  double disparity_offset_px = 0;  // far-background disparity removed (yaw), when estimated
 };
 
 struct PipelineFrameResult {

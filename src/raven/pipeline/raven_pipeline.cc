@@ -110,15 +110,18 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
     reg.held = s.held;
     reg.confidence = s.frame.confidence;
     const double half = 0.5 * (left_used_->cols - 1);
-    const double size =
-        std::abs(s.shift_px) + std::abs(std::tan(s.roll_deg * std::numbers::pi / 180)) * half;
+    const double size = std::abs(s.shift_px) +
+                        std::abs(std::tan(s.roll_deg * std::numbers::pi / 180)) * half +
+                        std::abs(s.disparity_offset_px);
     const bool apply = s.have_good && (options_.preprocess == PreprocessMode::kOn ||
                                        size >= options_.auto_min_correction_px);
     if (apply) {
       reg.applied = true;
       reg.shift_px = s.shift_px;
       reg.roll_deg = s.roll_deg;
-      left_from_aligned_ = LeftFromAligned(s.shift_px, s.roll_deg, left_used_->size());
+      reg.disparity_offset_px = s.disparity_offset_px;
+      left_from_aligned_ =
+          LeftFromAligned(s.shift_px, s.roll_deg, left_used_->size(), s.disparity_offset_px);
       if (options_.registration_apply == RegistrationApply::kWarp) {
         WarpLeftToAligned(*left_used_, left_from_aligned_, left_aligned_);
         left_used_ = &left_aligned_;

@@ -132,7 +132,8 @@ RunSummary RunPipeline(StereoSource& source, FramePipeline& pipeline, const RunO
         const RegistrationReport& r = result.registration;
         line["registration"] = {{"shift_px", r.shift_px}, {"roll_deg", r.roll_deg},
                                 {"confidence", r.confidence}, {"applied", r.applied},
-                                {"estimated", r.estimated}, {"held", r.held}};
+                                {"estimated", r.estimated}, {"held", r.held},
+                                {"disparity_offset_px", r.disparity_offset_px}};
       }
       WriteJsonLine(detections, line);
       if (!detections) throw std::runtime_error(options.detections_path + ": write failed");

@@ -216,6 +216,7 @@ std::string RegistrationOptions::Check() const {
   if (const std::string e = points.Check(); !e.empty()) return "points." + e;
   if (point_rounds < 1) return "point_rounds: must be >= 1";
   if (!(point_scatter_px > 0)) return "point_scatter_px: must be > 0";
+  if (!(infinity_quantile >= 0 && infinity_quantile < 1)) return "infinity_quantile: must be in [0, 1)";
   return {};
 }
 
@@ -371,6 +372,18 @@ RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& ri
     } else {
       agreement *= 0.5;
     }
+    if (est.refined && options.estimate_infinity_disparity) {
+      std::vector<double>& d = ws.disparities;
+      d.clear();
+      for (const RegistrationPoint& p : ws.points.points)
+        if (p.inlier) d.push_back(p.left.x - p.right.x);
+      if (static_cast<int>(d.size()) >= options.points.min_points) {
+        const size_t k = std::min(d.size() - 1, static_cast<size_t>(options.infinity_quantile * d.size()));
+        std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
+        est.infinity_disparity_px = d[k];
+        est.infinity_valid = true;
+      }
+    }
   }
   est.confidence = weakest * agreement;
   if (!(est.confidence > 0)) {
@@ -388,12 +401,13 @@ RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& ri
   return EstimateRegistration(left, right, options, ws);
 }
 
-cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size) {
+cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size,
+                            double disparity_offset_px) {
   const double cx = 0.5 * (size.width - 1), cy = 0.5 * (size.height - 1);
   const double c = std::cos(roll_deg * kDegToRad), s = std::sin(roll_deg * kDegToRad);
   // (x', y') = centre + R(roll) ((x, y) - centre) + (0, shift): a positive
   // roll makes the matching left row grow with the column (CONTRACT).
-  return cv::Matx23d(c, -s, cx - c * cx + s * cy,  //
+  return cv::Matx23d(c, -s, cx - c * cx + s * cy + disparity_offset_px,  //
                      s, c, cy - s * cx - c * cy + shift_px);
 }
 
@@ -440,6 +454,7 @@ const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& r
   if (!state_.have_good) {
     state_.shift_px = e.shift_px;
     state_.roll_deg = e.roll_deg;
+    if (e.infinity_valid) state_.disparity_offset_px = e.infinity_disparity_px;
     state_.have_good = true;
     return state_;
   }
@@ -451,6 +466,10 @@ const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& r
   const double gain = jump > options_.reset_jump_px ? 1.0 : options_.smoothing_gain * e.confidence;
   state_.shift_px += gain * (e.shift_px - state_.shift_px);
   state_.roll_deg += gain * (e.roll_deg - state_.roll_deg);
+  // The far background changes with the view: smoothed more slowly.
+  if (e.infinity_valid)
+    state_.disparity_offset_px +=
+        0.5 * gain * (e.infinity_disparity_px - state_.disparity_offset_px);
   return state_;
 }
 

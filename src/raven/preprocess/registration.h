@@ -100,6 +100,16 @@ struct RegistrationOptions {
   // their agreement factor falls to exp(-1); on the raven drives the
   // scatter is 0.15-0.25 px.
   double point_scatter_px = 0.4;
+  // Beyond the thesis (4.2: "preprocessing does not account for rotational
+  // errors about the y-axis - the most critical source of errors for
+  // ranging"): a rotation about the vertical axis adds about f tan(yaw) to
+  // every disparity, so features at infinity show it directly. When on, the
+  // refined points' horizontal disparities give it as their
+  // infinity_quantile quantile: the far background is the low end of the
+  // disparity distribution (sky has no points; the road ahead and the
+  // distant scenery do).
+  bool estimate_infinity_disparity = false;
+  double infinity_quantile = 0.05;
   std::string Check() const;
 };
 
@@ -134,6 +144,11 @@ struct RegistrationEstimate {
   // statistics.
   bool refined = false;
   PointRefinementResult point_fit;
+  // The disparity of the far background (estimate_infinity_disparity): the
+  // offset a rotation about the vertical axis adds to every disparity,
+  // left column - right column, pixels. Valid only when refined.
+  bool infinity_valid = false;
+  double infinity_disparity_px = 0;
   bool valid() const { return confidence > 0; }
 };
 
@@ -146,6 +161,7 @@ struct RegistrationWorkspace {
   std::vector<double> sorted;
   std::vector<StripShift> strips;
   PointRefinementWorkspace points;
+  std::vector<double> disparities;
 };
 
 // Estimates the vertical shift and roll of `left` relative to `right`
@@ -163,7 +179,11 @@ RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& ri
 // vertical shift, the way a rolled, shifted sensor images the scene
 // (matching CONTRACT's relation to first order in the roll). 2x3, for
 // cv::warpAffine with WARP_INVERSE_MAP and for coordinate transforms.
-cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size);
+// disparity_offset_px (estimate_infinity_disparity) moves the left image's
+// columns too, so that the aligned images' disparities are the rotation-free
+// ones: aligned column x reads left column x + offset.
+cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size,
+                            double disparity_offset_px = 0.0);
 
 // The thesis's way of applying it (4.2), transforming coordinates when the
 // image is read, is HorizontalColourBandMapped (raven/band/colour_band.h),
@@ -203,6 +223,7 @@ struct RegistrationState {
   RegistrationEstimate frame;     // this frame's own estimate
   double shift_px = 0;            // the correction applied to this frame
   double roll_deg = 0;
+  double disparity_offset_px = 0; // estimate_infinity_disparity: the offset removed
   bool held = false;              // this frame's estimate was not trusted
   bool estimated = false;         // an estimate was made this frame (see estimate_every)
   bool have_good = false;         // some frame so far gave a good estimate

@@ -153,6 +153,8 @@ std::string Misalignment::Check() const {
     return "shift_px must be finite and within [-1000, 1000] pixels, got " + Describe(shift_px);
   if (!std::isfinite(roll_deg) || std::abs(roll_deg) > 45.0)
     return "roll_deg must be within [-45, 45] degrees, got " + Describe(roll_deg);
+  if (!std::isfinite(yaw_deg) || std::abs(yaw_deg) > 10.0)
+    return "yaw_deg must be within [-10, 10] degrees, got " + Describe(yaw_deg);
   return {};
 }
 
@@ -177,10 +179,19 @@ SimCamera::SimCamera(const CameraIntrinsics& intrinsics, const Misalignment& mis
     : intrinsics_(intrinsics), misalignment_(misalignment), centre_(centre_in_rig_m) {}
 
 std::optional<cv::Point2d> SimCamera::Project(const cv::Point3d& p) const {
-  const double z = p.z - centre_.z;
+  double x = p.x - centre_.x, z = p.z - centre_.z;
+  if (misalignment_.yaw_deg != 0.0) {
+    // Into the turned camera's axes: its z axis is the rig's z turned by
+    // yaw towards +x.
+    const double c = std::cos(misalignment_.yaw_deg * kDegToRad),
+                 s = std::sin(misalignment_.yaw_deg * kDegToRad);
+    const double xc = c * x - s * z, zc = s * x + c * z;
+    x = xc;
+    z = zc;
+  }
   if (!(z > 1e-9)) return std::nullopt;
   // Rig y is up, camera y is down.
-  const cv::Point2d n((p.x - centre_.x) / z, -(p.y - centre_.y) / z);
+  const cv::Point2d n(x / z, -(p.y - centre_.y) / z);
   const cv::Point2d ideal = DistortAndProject(intrinsics_, n);
   if (misalignment_.shift_px == 0.0 && misalignment_.roll_deg == 0.0) return ideal;
   return ApplyMisalignment(misalignment_, intrinsics_.width, intrinsics_.height, ideal);
@@ -192,6 +203,13 @@ std::optional<cv::Point2d> SimCamera::RayAt(cv::Point2d pixel) const {
     ideal = RemoveMisalignment(misalignment_, intrinsics_.width, intrinsics_.height, pixel);
   const auto n = UnprojectPixel(intrinsics_, ideal);
   if (!n) return std::nullopt;
+  if (misalignment_.yaw_deg != 0.0) {
+    // Back to rig axes: direction (n.x, -n.y, 1) turned by yaw.
+    const double c = std::cos(misalignment_.yaw_deg * kDegToRad),
+                 s = std::sin(misalignment_.yaw_deg * kDegToRad);
+    const double xr = c * n->x + s, zr = -s * n->x + c;
+    return cv::Point2d(xr / zr, -n->y / zr);
+  }
   return cv::Point2d(n->x, -n->y);
 }
 

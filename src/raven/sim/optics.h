@@ -92,6 +92,12 @@ double VerticalFovDeg(const CameraIntrinsics& k);
 struct Misalignment {
   double shift_px = 0.0;  // vertical offset of the left image, pixels (+ = content moves down)
   double roll_deg = 0.0;  // in-plane rotation, degrees (+ = rows descend to the right)
+  // Rotation of the whole left camera about the rig's vertical axis,
+  // degrees (+ = turned right, towards +x). Not a pixel-space effect: the
+  // camera's rays turn, so every disparity shrinks by about f tan(yaw) (thesis
+  // 4.2: the rotation its preprocessor cannot see, the one that biases range
+  // most).
+  double yaw_deg = 0.0;
   std::string Check() const;
 };
 

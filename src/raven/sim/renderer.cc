@@ -428,7 +428,19 @@ void StereoRenderer::ComputeTruth(const Scene& scene, int frame, const Vec3& rig
     t.position_m = {0.5 * (vx0 + vx1), 0.5 * (vy0 + vy1), z_ref};
     t.size_m = {vx1 - vx0, vy1 - vy0};
     const cv::Point3d p(t.position_m[0], t.position_m[1], t.position_m[2]);
-    const auto ur = right.Project(p), ul = left.Project(p);
+    // The disparity of the rig as designed, cameras aimed parallel: a yaw
+    // of the left camera is an error that ranging must remove, not part of
+    // the truth (its sensor misalignment in pixel space, shift and roll,
+    // is kept: it is what the pixels show after registration to first order).
+    const SimCamera* left_for_truth = &left;
+    SimCamera unturned;
+    if (left.misalignment().yaw_deg != 0.0) {
+      Misalignment m = left.misalignment();
+      m.yaw_deg = 0.0;
+      unturned = SimCamera(left.intrinsics(), m, left.centre_in_rig_m());
+      left_for_truth = &unturned;
+    }
+    const auto ur = right.Project(p), ul = left_for_truth->Project(p);
     t.disparity_px = (ur && ul) ? ul->x - ur->x : 0.0;
     truth->objects.push_back(std::move(t));
   }

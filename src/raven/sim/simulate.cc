@@ -255,6 +255,10 @@ std::string Simulator::ScenarioJson() const {
       {"camera", "left"},
       {"shift_px", o.left_misalignment.shift_px},
       {"roll_deg", o.left_misalignment.roll_deg},
+      {"yaw_deg", o.left_misalignment.yaw_deg},
+      {"yaw_convention",
+       "the whole left camera turned about the rig's vertical axis, + towards +x: disparities "
+       "shrink by about f tan(yaw_deg)"},
       {"convention",
        "the left-image row that matches right-image row r at column c is r + shift_px + "
        "tan(roll_deg) * (c - (W-1)/2) to first order (CONTRACT raven register); rendered as "

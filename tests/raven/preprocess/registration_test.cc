@@ -321,3 +321,31 @@ TEST(Registrar, RegistrarOverADrive) {
 
 }  // namespace
 }  // namespace raven
+namespace raven {
+namespace {
+
+// A rotation of the left camera about the vertical axis: every disparity
+// shrinks by about f tan(yaw); the far background shows it.
+TEST(Registration, InfinityDisparityShowsYaw) {
+  RegistrationOptions o;
+  o.estimate_infinity_disparity = true;
+  const double f = 0.5 * 160 / std::tan(27.5 * M_PI / 180);  // raven's true 55 deg
+  for (double yaw : {0.0, 1.0, -0.6}) {
+    sim::SimulationOptions so = sim::ScenarioOptions("raven");
+    so.aa = 2;
+    so.left_misalignment.shift_px = 1.5;
+    so.left_misalignment.roll_deg = 0.4;
+    so.left_misalignment.yaw_deg = yaw;
+    const auto pair = sim::RenderStereoFrame(so, 20);
+    const auto e = EstimateRegistration(pair.left, pair.right, o);
+    ASSERT_TRUE(e.infinity_valid);
+    const double truth = -f * std::tan(yaw * M_PI / 180);
+    std::printf("yaw %.2f: infinity disparity %.3f px (f tan(yaw) = %.3f)\n", yaw,
+                e.infinity_disparity_px, truth);
+    // Measured: 0.04, -2.48 (truth -2.68), 1.89 (truth 1.61).
+    EXPECT_NEAR(e.infinity_disparity_px, truth, 0.35) << yaw;
+  }
+}
+
+}  // namespace
+}  // namespace raven
