@@ -175,3 +175,33 @@ TEST(SimCameraTest, RayAndProjectRoundTripWithMisalignment) {
 
 }  // namespace
 }  // namespace raven::sim
+
+namespace raven::sim {
+namespace {
+
+// A yawed camera: its rays turn about the vertical axis, so a point's
+// projection and the ray back through it agree, and the disparity of a far
+// point shrinks by f tan(yaw).
+TEST(OpticsTest, YawTurnsTheCameraAboutTheVerticalAxis) {
+  const CameraIntrinsics k = IntrinsicsFromLens(160, 120, LensOptions{});
+  Misalignment m;
+  m.yaw_deg = 1.5;
+  const SimCamera turned(k, m, {-0.5, 0, 0}), straight(k, Misalignment{}, {-0.5, 0, 0});
+  for (const cv::Point3d p : {cv::Point3d(1.0, 0.5, 12.0), cv::Point3d(-3, -1, 7), cv::Point3d(0, 0, 40)}) {
+    const auto pixel = turned.Project(p);
+    ASSERT_TRUE(pixel);
+    const auto ray = turned.RayAt(*pixel);
+    ASSERT_TRUE(ray);
+    const double z = p.z;
+    EXPECT_NEAR(ray->x, (p.x + 0.5) / z, 1e-9);
+    EXPECT_NEAR(ray->y, p.y / z, 1e-9);
+  }
+  const cv::Point3d far(0, 0, 1e6);
+  const double shrink = straight.Project(far)->x - turned.Project(far)->x;
+  EXPECT_NEAR(shrink, k.fx * std::tan(1.5 * M_PI / 180), 1e-3);
+  m.yaw_deg = 11;
+  EXPECT_NE(m.Check(), "");
+}
+
+}  // namespace
+}  // namespace raven::sim
