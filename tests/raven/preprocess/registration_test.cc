@@ -313,6 +313,8 @@ TEST(Registrar, RegistrarOverADrive) {
       const auto pair = RavenPair(shift, roll, 5 + 4 * f);
       reg.Update(pair.left, pair.right);
     }
+    std::printf("rig %.1f px %.1f deg: after %d frames shift error %.3f px, roll error %.3f deg\n",
+                shift, roll, frames, reg.state().shift_px - shift, reg.state().roll_deg - roll);
     EXPECT_NEAR(reg.state().shift_px, shift, 0.25) << shift << " " << roll;
     // Measured 0.003-0.052 deg over the four rigs after 12 frames.
     EXPECT_NEAR(reg.state().roll_deg, roll, kSanitized ? 0.1 : 0.06) << shift << " " << roll;
