@@ -4,6 +4,8 @@
 set -euo pipefail
 cd "$(dirname "$0")/.."
 scripts/setup.sh
+# Real data the tests measure on (OpenCV's chessboard pairs, Middlebury Aloe).
+scripts/fetch_samples.sh
 jobs="${RAVEN_JOBS:-$(nproc)}"
 
 echo "== release build"

@@ -2,6 +2,7 @@
 add_subdirectory(raven/core)
 add_subdirectory(raven/io)
 add_subdirectory(raven/band)
+add_subdirectory(raven/preprocess)
 add_subdirectory(raven/features)
 add_subdirectory(raven/cluster)
 add_subdirectory(raven/source)

@@ -39,6 +39,10 @@ struct RunFlags {
   double duplicate_iou = 0.7;
   int features_threshold = 8;
   double bin_threshold = -1;
+  std::string preprocess = "auto";
+  std::string registration_apply = "warp";
+  int register_every = 1;
+  bool infinity_disparity = false;
 };
 
 OverlapMerge ParseMerge(const std::string& s) {
@@ -140,6 +144,27 @@ Command AddRunCommand(CLI::App& root) {
   app->add_option("--contrast-threshold", flags->features_threshold,
                   "Contrast threshold T of the gray-level schemes, 8-bit levels (default 8)")
       ->check(CLI::Range(0, 254));
+  app->add_option("--preprocess", flags->preprocess,
+                  "Registration preprocessing (thesis 3.4): estimate the left camera's vertical "
+                  "shift and roll every frame (smoothed over frames, held through frames it "
+                  "cannot trust) and remove them. on | off | auto (default: on unless the rig "
+                  "has an OpenCV calibration, whose rectification already aligns the rows; a "
+                  "correction under 0.1 px is not applied)")
+      ->check(CLI::IsMember({"on", "off", "auto"}));
+  app->add_option("--registration-apply", flags->registration_apply,
+                  "How the correction is applied: warp (the left image warped once per frame, "
+                  "default) | on-read (the thesis's way, 4.2: coordinates transformed when "
+                  "correspondence reads the left image, no copy)")
+      ->check(CLI::IsMember({"warp", "on-read"}));
+  app->add_option("--register-every", flags->register_every,
+                  "Estimate the registration on one frame in N and hold it in between (default 1; "
+                  "an estimate costs about 0.7 ms at 160x120, the misalignment drifts slowly)")
+      ->check(CLI::Range(1, 100000));
+  app->add_flag("--infinity-disparity", flags->infinity_disparity,
+                "With --preprocess: also estimate the disparity of the far background (a rotation "
+                "of a camera about the vertical axis adds about f tan(yaw) to every disparity, "
+                "the error the thesis's preprocessor could not see, 4.2) and remove it (off by "
+                "default: the far background of a scene is not at infinity)");
 
   c.run = [=]() -> int {
     const RunFlags& f = *flags;
@@ -181,6 +206,13 @@ Command AddRunCommand(CLI::App& root) {
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);
     options.duplicate_iou = f.duplicate_iou;
+    options.preprocess = f.preprocess == "on"    ? PreprocessMode::kOn
+                         : f.preprocess == "off" ? PreprocessMode::kOff
+                                                 : PreprocessMode::kAuto;
+    options.registration_apply =
+        f.registration_apply == "on-read" ? RegistrationApply::kOnRead : RegistrationApply::kWarp;
+    options.registration.estimate_every = f.register_every;
+    options.registration.estimate.estimate_infinity_disparity = f.infinity_disparity;
     RavenPipeline configured(rig_model, options);
 
     RunOptions run;
@@ -210,11 +242,11 @@ Command AddRunCommand(CLI::App& root) {
     if (!f.quiet) {
       std::fprintf(stderr,
                    "raven run: %lld frames processed, %lld skipped, %lld detections; latency "
-                   "median %.3f ms, p95 %.3f ms (features %.3f, zoom %.3f, correspondence %.3f, "
-                   "depth %.3f ms mean)\n",
+                   "median %.3f ms, p95 %.3f ms (registration %.3f, features %.3f, zoom %.3f, "
+                   "correspondence %.3f, depth %.3f ms mean)\n",
                    static_cast<long long>(s.frames_processed), static_cast<long long>(s.frames_skipped),
                    static_cast<long long>(s.detections), s.latency_ms_median, s.latency_ms_p95,
-                   s.stage_ms_mean.features_ms, s.stage_ms_mean.zoom_ms,
+                   s.stage_ms_mean.registration_ms, s.stage_ms_mean.features_ms, s.stage_ms_mean.zoom_ms,
                    s.stage_ms_mean.correspondence_ms, s.stage_ms_mean.depth_ms);
     }
     return s.frames_processed > 0 ? 0 : 1;

@@ -25,5 +25,7 @@ Command AddRunCommand(CLI::App& root);
 Command AddDemoCommand(CLI::App& root);
 // raven eval --truth T --detections D [--detections D2] --out REPORT_DIR   (cmd_eval.cc)
 Command AddEvalCommand(CLI::App& root);
+// raven register --left L --right R: registration estimate for one pair   (cmd_register.cc)
+Command AddRegisterCommand(CLI::App& root);
 
 }  // namespace raven::cli

@@ -27,6 +27,7 @@ int main(int argc, char** argv) {
   commands.push_back(raven::cli::AddDemoCommand(app));
   commands.push_back(raven::cli::AddSimulateCommand(app));
   commands.push_back(raven::cli::AddEvalCommand(app));
+  commands.push_back(raven::cli::AddRegisterCommand(app));
 
   try {
     app.parse(argc, argv);
