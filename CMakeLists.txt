@@ -42,8 +42,10 @@ add_subdirectory(src/raven/match)
 add_subdirectory(src/raven/range)
 add_subdirectory(src/raven/view)
 add_subdirectory(src/raven/pipeline)
+add_subdirectory(src/raven/stopgo)
 add_subdirectory(src/raven/sim)
 add_subdirectory(src/raven/eval)
+add_subdirectory(src/raven/calibration)
 
 # The CLI: a thin layer over the library.
 add_subdirectory(apps/raven)

@@ -6,7 +6,8 @@ add_executable(raven
   cmd_simulate.cc
   cmd_eval.cc
   cmd_register.cc
+  cmd_calibrate.cc
 )
-target_link_libraries(raven PRIVATE raven_io raven_eval raven_sim raven_pipeline raven_preprocess CLI11::CLI11 Threads::Threads)
+target_link_libraries(raven PRIVATE raven_io raven_eval raven_sim raven_pipeline raven_preprocess raven_stopgo raven_calibration raven_calibration_sim CLI11::CLI11 Threads::Threads)
 set_target_properties(raven PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 raven_apply_flags(raven)

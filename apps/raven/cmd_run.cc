@@ -17,6 +17,7 @@
 #include "raven/pipeline/raven_pipeline.h"
 #include "raven/pipeline/runner.h"
 #include "raven/source/stereo_source.h"
+#include "raven/stopgo/stopgo_pipeline.h"
 
 namespace raven::cli {
 namespace {
@@ -25,6 +26,8 @@ struct RunFlags {
   std::string sequence, left, right;
   std::vector<std::string> rig;
   std::string pipeline = "raven";
+  std::string stopgo_classifier = "full";  // --pipeline stopgo: A.2 classifier
+  bool stopgo_tolerance = false;           // --pipeline stopgo: A.2 misclassification tolerance
   std::string out, video;
   int64_t max_frames = -1;
   bool timings = false, quiet = false;
@@ -95,8 +98,21 @@ Command AddRunCommand(CLI::App& root) {
   sequence->excludes(left)->excludes(right);
   left->needs(right)->needs(rig);
   right->needs(left);
-  app->add_option("--pipeline", flags->pipeline, "Pipeline: raven (default)")
-      ->check(CLI::IsMember({"raven"}));
+  app->add_option("--pipeline", flags->pipeline,
+                  "Pipeline: raven (default, thesis Figure 3.1) | stopgo (the Stop&Go baseline of "
+                  "thesis Appendix A: both images pixel-classified, correspondence row by row and "
+                  "class by class, ground-plane and world-limit validation, objects by a "
+                  "z-histogram). stopgo uses --min-range-m and --contrast-threshold and the "
+                  "--stopgo-* flags; the other pipeline flags are RavenVision's")
+      ->check(CLI::IsMember({"raven", "stopgo"}));
+  app->add_option("--stopgo-classifier", flags->stopgo_classifier,
+                  "--pipeline stopgo: pixel classifier of both images (A.2): full (Stop&Go's "
+                  "81-class contrast classifier on the grayscale, default) | colour (the thesis's "
+                  "colour classifier)")
+      ->check(CLI::IsMember({"full", "colour", "color"}));
+  app->add_flag("--stopgo-tolerance", flags->stopgo_tolerance,
+                "--pipeline stopgo: pair leftover features with neighbouring classes (A.2's "
+                "misclassification tolerance: one neighbour digit one step off; default off)");
   app->add_option("--out", flags->out, "Detections JSON-lines file to write");
   app->add_option("--video", flags->video,
                   "Annotated video to write (.mp4, mp4v codec; .avi for MJPG): the right image, "
@@ -213,7 +229,18 @@ Command AddRunCommand(CLI::App& root) {
         f.registration_apply == "on-read" ? RegistrationApply::kOnRead : RegistrationApply::kWarp;
     options.registration.estimate_every = f.register_every;
     options.registration.estimate.estimate_infinity_disparity = f.infinity_disparity;
-    RavenPipeline configured(rig_model, options);
+    std::unique_ptr<FramePipeline> pipeline;
+    if (f.pipeline == "stopgo") {
+      stopgo::StopGoPipelineOptions stopgo_options;
+      stopgo_options.features.scheme = *ParseContrastScheme(f.stopgo_classifier);
+      stopgo_options.features.contrast_threshold = f.features_threshold;
+      stopgo_options.correspondence.class_tolerance = f.stopgo_tolerance;
+      stopgo_options.min_range_m = f.min_range_m;
+      pipeline = std::make_unique<stopgo::StopGoPipeline>(rig_model, stopgo_options);
+    } else {
+      pipeline = std::make_unique<RavenPipeline>(rig_model, options);
+    }
+    FramePipeline& configured = *pipeline;
 
     RunOptions run;
     run.detections_path = f.out;

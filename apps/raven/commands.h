@@ -27,5 +27,7 @@ Command AddDemoCommand(CLI::App& root);
 Command AddEvalCommand(CLI::App& root);
 // raven register --left L --right R: registration estimate for one pair   (cmd_register.cc)
 Command AddRegisterCommand(CLI::App& root);
+// raven calibrate crosshair | chessboard | report   (cmd_calibrate.cc)
+Command AddCalibrateCommand(CLI::App& root);
 
 }  // namespace raven::cli

@@ -28,6 +28,7 @@ int main(int argc, char** argv) {
   commands.push_back(raven::cli::AddSimulateCommand(app));
   commands.push_back(raven::cli::AddEvalCommand(app));
   commands.push_back(raven::cli::AddRegisterCommand(app));
+  commands.push_back(raven::cli::AddCalibrateCommand(app));
 
   try {
     app.parse(argc, argv);

@@ -48,6 +48,44 @@ std::string CheckCameraMatrix(const cv::Mat& m, const char* name) {
   return {};
 }
 
+// Checks that a polynomial angle model is usable and increases (alpha, with
+// the column) or decreases (beta, with the row) over the image: a model
+// that folds over would map two pixels to one ray.
+std::string CheckPolynomial(const PolynomialAngleModel& p, const char* name, bool is_alpha,
+                            int width, int height) {
+  const cv::Mat& c = p.coefficients;
+  if (c.empty()) return std::string(name) + ": empty matrix";
+  if (c.channels() != 1 || c.type() != CV_64F)
+    return std::string(name) + ": expected a real (CV_64F) matrix";
+  if (c.rows > 8 || c.cols > 8)
+    return std::string(name) + ": at most 8x8 coefficients (degree 7), got " +
+           std::to_string(c.rows) + "x" + std::to_string(c.cols);
+  for (int r = 0; r < c.rows; ++r)
+    for (int k = 0; k < c.cols; ++k)
+      if (!std::isfinite(c.at<double>(r, k))) return std::string(name) + ": not finite";
+  // Sample the derivative along the model's own axis on a 9 x 9 grid.
+  for (int gy = 0; gy <= 8; ++gy) {
+    for (int gx = 0; gx <= 8; ++gx) {
+      const double un = -1.0 + gx / 4.0, vn = -1.0 + gy / 4.0;
+      double derivative = 0;
+      for (int i = 0; i < c.rows; ++i) {
+        for (int j = 0; j < c.cols; ++j) {
+          const double coefficient = c.at<double>(i, j);
+          if (is_alpha && i > 0) derivative += coefficient * i * std::pow(un, i - 1) * std::pow(vn, j);
+          if (!is_alpha && j > 0) derivative += coefficient * j * std::pow(un, i) * std::pow(vn, j - 1);
+        }
+      }
+      if (is_alpha ? !(derivative > 0) : !(derivative < 0))
+        return std::string(name) + (is_alpha ? ": alpha must grow with the column" :
+                                               ": beta must fall with the row (rows grow downward)") +
+               " over the whole image (fails near pixel " +
+               Describe(std::round((un * 0.5 * width + 0.5 * (width - 1)) * 10) / 10) + ", " +
+               Describe(std::round((vn * 0.5 * height + 0.5 * (height - 1)) * 10) / 10) + ")";
+    }
+  }
+  return {};
+}
+
 }  // namespace
 
 std::string Rig::Check() const {
@@ -71,6 +109,32 @@ std::string Rig::Check() const {
     if (!std::isfinite(m.slope_deg_per_px) || !std::isfinite(m.intercept_deg))
       return std::string(name) + ": not finite";
     if (m.slope_deg_per_px == 0) return std::string(name) + ": slope must not be 0";
+  }
+  if (alpha_poly) {
+    if (std::string e = CheckPolynomial(*alpha_poly, "alpha_poly", true, image_width, image_height);
+        !e.empty())
+      return e;
+  }
+  if (beta_poly) {
+    if (std::string e = CheckPolynomial(*beta_poly, "beta_poly", false, image_width, image_height);
+        !e.empty())
+      return e;
+  }
+  for (size_t b = 0; b < range_models.size(); ++b) {
+    const RangeBandModel& band = range_models[b];
+    const std::string name = "range_models[" + std::to_string(b) + "]";
+    const double values[] = {band.min_disparity_px, band.max_disparity_px,
+                             band.alpha.slope_deg_per_px, band.alpha.intercept_deg,
+                             band.beta.slope_deg_per_px, band.beta.intercept_deg};
+    for (double v : values)
+      if (!std::isfinite(v)) return name + ": not finite";
+    if (!(band.min_disparity_px < band.max_disparity_px))
+      return name + ": min_disparity_px must be < max_disparity_px, got " +
+             Describe(band.min_disparity_px) + " and " + Describe(band.max_disparity_px);
+    if (band.alpha.slope_deg_per_px == 0 || band.beta.slope_deg_per_px == 0)
+      return name + ": slopes must not be 0";
+    if (b > 0 && band.min_disparity_px < range_models[b - 1].max_disparity_px)
+      return name + ": bands must be sorted by disparity and must not overlap";
   }
   if (calibration) {
     const OpenCvCalibration& c = *calibration;

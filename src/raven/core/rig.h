@@ -7,6 +7,7 @@
 
 #include <optional>
 #include <string>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -21,6 +22,33 @@ namespace raven {
 struct LinearAngleModel {
   double slope_deg_per_px = 0.0;  // degrees per pixel (beta: negative, rows grow downward)
   double intercept_deg = 0.0;     // angle at pixel coordinate 0, degrees
+};
+
+// A polynomial corrective angle model (thesis 4.5.1 recommends "a
+// non-linear model"; rig.yml keys alpha_poly / beta_poly, an extension of
+// CONTRACT): angle_deg = sum over (i, j) of coefficients(i, j) * un^i * vn^j,
+// with the normalised pixel coordinates
+//   un = (u - (W - 1) / 2) / (W / 2),  vn = (v - (H - 1) / 2) / (H / 2)
+// (u, v the zero-based column and row of a pixel centre, so un, vn span
+// about [-1, 1] and vn grows downward). Rows of coefficients index powers of
+// un, columns powers of vn; a 4x1 matrix is a cubic in the column only.
+// Unlike the linear model it can follow the barrel distortion's coupling of
+// rows and columns (a row bends towards the centre at the image sides).
+struct PolynomialAngleModel {
+  cv::Mat coefficients;  // CV_64F, 1..8 rows x 1..8 columns, degrees
+};
+
+// One band of range-dependent first-order models, chosen by the disparity
+// of the match (thesis 4.5.1: "designing multiple range calibration models
+// ... selecting from different models based on disparity measurements").
+// rig.yml key range_models (extension of CONTRACT): an N x 6 matrix, one
+// row per band: min_disparity_px, max_disparity_px, alpha slope, alpha
+// intercept, beta slope, beta intercept.
+struct RangeBandModel {
+  double min_disparity_px = 0.0;  // the band holds disparities in [min, max), pixels
+  double max_disparity_px = 0.0;
+  LinearAngleModel alpha;         // as alpha_model, for matches in this band
+  LinearAngleModel beta;          // as beta_model
 };
 
 // OpenCV stereo calibration, camera 1 = left, camera 2 = right, as
@@ -42,6 +70,12 @@ struct Rig {
   std::optional<LinearAngleModel> alpha_model;  // cross-hair corrective model for alpha
   std::optional<LinearAngleModel> beta_model;   // cross-hair corrective model for beta
   std::optional<OpenCvCalibration> calibration; // M1..T: undistort + rectify path
+  // Extensions of CONTRACT (optional rig.yml keys alpha_poly, beta_poly,
+  // range_models). Precedence for each angle in the view-angle model:
+  // range_models (band chosen by disparity) > *_poly > *_model > eq. 3-7/3-12.
+  std::optional<PolynomialAngleModel> alpha_poly;  // polynomial model for alpha
+  std::optional<PolynomialAngleModel> beta_poly;   // polynomial model for beta
+  std::vector<RangeBandModel> range_models;        // sorted by disparity, disjoint; empty = none
 
   // Empty when the rig is usable; otherwise a message that names the bad
   // field ("baseline_m must be > 0, got -0.5").

@@ -37,6 +37,19 @@ struct StereoProjection {
   double disparity_px() const { return u_left - u_right; }
 };
 
+// Normalised pixel coordinates of a PolynomialAngleModel (rig.h):
+// un = (u - (W-1)/2) / (W/2), vn = (v - (H-1)/2) / (H/2).
+Eigen::Vector2d NormalisedPixel(const Rig& rig, double u, double v);
+
+// sum of coefficients(i, j) un^i vn^j (degrees for the rig's models).
+double EvaluatePolynomial(const cv::Mat& coefficients, double un, double vn);
+
+// The band of range_models for a disparity: the one holding it, else the
+// nearest (disparities below the first band use the first, above the last
+// the last). nullptr when there are no bands.
+const RangeBandModel* SelectRangeBand(const std::vector<RangeBandModel>& bands,
+                                      double disparity_px);
+
 // The thesis's ideal spherical-to-planar mapping (Figure 3.8), optionally with
 // the cross-hair corrective models of 4.5 in place of eq. 3-7 / 3-12. Both
 // cameras share it: they are assumed identical and aimed parallel (1.4).
@@ -68,6 +81,23 @@ class ViewAngleModel {
   // Table 4.1 and eq. 4-1 analysis.
   double BetaFromRowAsPrinted(double v, double alpha) const;
 
+  // The general pixel -> angle mapping that TriangulatePixel and Project use
+  // (radians), for a pixel (u, v) of either image in a match of disparity
+  // disparity_px. Per angle, the first the rig holds of: the range band
+  // chosen by the disparity (rig.range_models, thesis 4.5.1), the
+  // polynomial model (alpha_poly / beta_poly), the linear model
+  // (alpha_model / beta_model, 4.5), eq. 3-7 / eq. 3-12. Without range
+  // bands the disparity is ignored. With no polynomial and no bands these
+  // equal AlphaFromColumn(u) and BetaFromRow(v, alpha).
+  double AlphaAt(double u, double v, double disparity_px) const;
+  double BetaAt(double u, double v, double disparity_px) const;
+
+  // Inverse of (AlphaAt, BetaAt) for one disparity: the pixel (u, v) whose
+  // angles are (alpha, beta). Closed form for eq. 3-7/3-12 and the linear
+  // models (never empty); Newton's method for polynomials (to 1e-10 px),
+  // empty when it does not converge or leaves the image by more than its size.
+  std::optional<Eigen::Vector2d> PixelAt(double alpha, double beta, double disparity_px) const;
+
   // eq. 3-19 from the right-image angles (alpha1, beta1) and the left-image
   // angle alpha2. Evaluated in the algebraically equivalent tangent form
   //   x = s t1 / (t2 - t1),  z = s / (t2 - t1),  y = tan(beta1) z / cos(alpha1)
@@ -75,16 +105,31 @@ class ViewAngleModel {
   // which has no singularity at alpha = 0 where cot() is infinite.
   Triangulation Triangulate(double alpha1, double alpha2, double beta1) const;
 
-  // Pixel form: right-image pixel (u, v) and disparity (left column u + d).
+  // Pixel form: right-image pixel (u, v) and disparity (left column u + d,
+  // same row): alpha1 = AlphaAt(u, v, d), alpha2 = AlphaAt(u + d, v, d),
+  // beta1 = BetaAt(u, v, d). With a polynomial alpha, which depends on the
+  // row, alpha2 is evaluated at the row the triangulated point has in the
+  // left image (found by fixed-point iteration), so that a point projected
+  // by Project() triangulates back exactly.
   Triangulation TriangulatePixel(double u_right, double v_right, double disparity_px) const;
 
   // Inverse of TriangulatePixel: project a point (thesis frame) into both
-  // images. Empty when the point is not in front of both cameras (z <= 0).
+  // images. Empty when the point is not in front of both cameras (z <= 0)
+  // or a polynomial model cannot be inverted there. With range bands, the
+  // band is the one that holds the resulting disparity (if no band is
+  // consistent, which can only happen at a band edge, the band selected by
+  // the projection of the band whose disparity falls nearest to it).
   std::optional<StereoProjection> Project(const Eigen::Vector3d& point_m) const;
 
   const Rig& rig() const { return rig_; }
 
  private:
+  // Angles without range bands (polynomial > linear > eq. 3-7 / 3-12).
+  double AlphaNoBand(double u, double v) const;
+  double BetaNoBand(double u, double v) const;
+  std::optional<StereoProjection> ProjectWithBand(const Eigen::Vector3d& point_m,
+                                                  double band_disparity_px) const;
+
   Rig rig_;
   double tan_half_hfov_;
   double tan_half_vfov_;

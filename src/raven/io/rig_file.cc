@@ -87,6 +87,31 @@ std::optional<LinearAngleModel> ReadAngleModel(const cv::FileNode& root, const s
   return LinearAngleModel{m.at<double>(0), m.at<double>(1)};
 }
 
+std::optional<PolynomialAngleModel> ReadPolynomial(const cv::FileNode& root,
+                                                   const std::string& path, const char* key) {
+  const cv::FileNode n = root[key];
+  if (n.empty() || n.isNone()) return std::nullopt;
+  if (!n.isMap()) Fail(path, std::string(key) + ": expected an opencv-matrix of coefficients");
+  return PolynomialAngleModel{ReadMatrix(n, path, key)};
+}
+
+std::vector<RangeBandModel> ReadRangeModels(const cv::FileNode& root, const std::string& path) {
+  const char* key = "range_models";
+  const cv::FileNode n = root[key];
+  if (n.empty() || n.isNone()) return {};
+  const cv::Mat m = ReadMatrix(n, path, key);
+  if (m.cols != 6)
+    Fail(path, std::string(key) + ": expected N x 6 (min_disparity_px, max_disparity_px, alpha "
+                                  "slope, alpha intercept, beta slope, beta intercept), got " +
+                   std::to_string(m.rows) + "x" + std::to_string(m.cols));
+  std::vector<RangeBandModel> bands;
+  for (int r = 0; r < m.rows; ++r) {
+    const double* v = m.ptr<double>(r);
+    bands.push_back(RangeBandModel{v[0], v[1], {v[2], v[3]}, {v[4], v[5]}});
+  }
+  return bands;
+}
+
 // M1..T from one or two FileStorage roots.
 std::optional<OpenCvCalibration> ReadCalibration(const cv::FileNode& a, const std::string& path_a,
                                                  const cv::FileNode& b, const std::string& path_b) {
@@ -131,6 +156,9 @@ Rig ReadRigFile(const std::string& path) {
   rig.alpha_model = ReadAngleModel(root, path, "alpha_model");
   rig.beta_model = ReadAngleModel(root, path, "beta_model");
   rig.calibration = ReadCalibration(root, path, root, path);
+  rig.alpha_poly = ReadPolynomial(root, path, "alpha_poly");
+  rig.beta_poly = ReadPolynomial(root, path, "beta_poly");
+  rig.range_models = ReadRangeModels(root, path);
   return Validated(std::move(rig), path);
 }
 
@@ -182,6 +210,18 @@ void WriteRigFile(const std::string& path, const Rig& rig) {
     if (rig.beta_model)
       fs << "beta_model"
          << cv::Mat(cv::Matx12d(rig.beta_model->slope_deg_per_px, rig.beta_model->intercept_deg));
+    if (rig.alpha_poly) fs << "alpha_poly" << rig.alpha_poly->coefficients;
+    if (rig.beta_poly) fs << "beta_poly" << rig.beta_poly->coefficients;
+    if (!rig.range_models.empty()) {
+      cv::Mat bands(static_cast<int>(rig.range_models.size()), 6, CV_64F);
+      for (int r = 0; r < bands.rows; ++r) {
+        const RangeBandModel& b = rig.range_models[r];
+        const double v[6] = {b.min_disparity_px, b.max_disparity_px, b.alpha.slope_deg_per_px,
+                             b.alpha.intercept_deg, b.beta.slope_deg_per_px, b.beta.intercept_deg};
+        for (int k = 0; k < 6; ++k) bands.at<double>(r, k) = v[k];
+      }
+      fs << "range_models" << bands;
+    }
     if (rig.calibration) {
       const OpenCvCalibration& c = *rig.calibration;
       fs << "M1" << c.M1 << "D1" << c.D1 << "M2" << c.M2 << "D2" << c.D2;

@@ -8,6 +8,11 @@
 
 namespace raven {
 
+// Besides CONTRACT's keys, the optional extensions alpha_poly, beta_poly
+// (opencv-matrix of polynomial coefficients, see PolynomialAngleModel) and
+// range_models (N x 6 opencv-matrix, see RangeBandModel) are read and
+// written.
+//
 // Reads and validates a rig file. Throws std::runtime_error with one line
 // naming the file and the field at fault ("rig.yml: baseline_m: must be > 0,
 // got -0.5"). Unknown keys are ignored (later issues may add keys).

@@ -51,6 +51,43 @@ OpenCvCalibration GoodCalibration() {
   return c;
 }
 
+TEST(RigCheck, PolynomialModels) {
+  Rig rig;
+  cv::Mat a = cv::Mat::zeros(2, 1, CV_64F);
+  a.at<double>(1, 0) = 28.0;  // alpha = 28 un degrees
+  rig.alpha_poly = PolynomialAngleModel{a};
+  EXPECT_EQ(rig.Check(), "");
+  rig.alpha_poly->coefficients = -a;  // alpha falling with the column
+  EXPECT_THAT(rig.Check(), HasSubstr("alpha_poly: alpha must grow with the column"));
+  rig.alpha_poly->coefficients = cv::Mat::zeros(9, 1, CV_64F);
+  EXPECT_THAT(rig.Check(), HasSubstr("alpha_poly: at most 8x8"));
+  rig.alpha_poly->coefficients = cv::Mat(2, 1, CV_32F, cv::Scalar(1));
+  EXPECT_THAT(rig.Check(), HasSubstr("alpha_poly: expected a real (CV_64F) matrix"));
+  rig.alpha_poly.reset();
+  cv::Mat b = cv::Mat::zeros(1, 2, CV_64F);
+  b.at<double>(0, 1) = 20.0;  // beta rising with the row: upside down
+  rig.beta_poly = PolynomialAngleModel{b};
+  EXPECT_THAT(rig.Check(), HasSubstr("beta_poly: beta must fall with the row"));
+  b.at<double>(0, 1) = NAN;
+  EXPECT_THAT(rig.Check(), HasSubstr("beta_poly: not finite"));
+}
+
+TEST(RigCheck, RangeModels) {
+  Rig rig;
+  rig.range_models = {RangeBandModel{0, 20, {0.34, -27}, {-0.34, 20}},
+                      RangeBandModel{20, 60, {0.34, -27}, {-0.34, 20}}};
+  EXPECT_EQ(rig.Check(), "");
+  rig.range_models[1].min_disparity_px = 19;
+  EXPECT_THAT(rig.Check(), HasSubstr("range_models[1]: bands must be sorted"));
+  rig.range_models[1].min_disparity_px = 70;
+  EXPECT_THAT(rig.Check(), HasSubstr("range_models[1]: min_disparity_px must be < max"));
+  rig.range_models[1].min_disparity_px = 20;
+  rig.range_models[0].beta.slope_deg_per_px = 0;
+  EXPECT_THAT(rig.Check(), HasSubstr("range_models[0]: slopes must not be 0"));
+  rig.range_models[0].beta.slope_deg_per_px = INFINITY;
+  EXPECT_THAT(rig.Check(), HasSubstr("range_models[0]: not finite"));
+}
+
 TEST(RigCheck, CalibrationMatrices) {
   Rig rig;
   rig.calibration = GoodCalibration();

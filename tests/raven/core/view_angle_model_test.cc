@@ -189,6 +189,109 @@ TEST(ViewAngleModel, IdealRowsAreEpipolar) {
   }
 }
 
+// ---- The extensions: polynomial and range-dependent corrective models ----
+
+// A cubic alpha and beta in the normalised pixel coordinates that couple
+// rows and columns the way barrel distortion does (4.5.1's non-linear model).
+Rig PolynomialRig() {
+  Rig rig = ThesisRig();
+  cv::Mat a = cv::Mat::zeros(4, 3, CV_64F), b = cv::Mat::zeros(3, 4, CV_64F);
+  a.at<double>(1, 0) = 27.0;   // un
+  a.at<double>(3, 0) = 1.2;    // un^3: wider at the edges (barrel)
+  a.at<double>(1, 2) = 0.9;    // un vn^2: columns bend at the top and bottom
+  a.at<double>(0, 1) = 0.05;   // a slight tilt
+  b.at<double>(0, 1) = -19.5;  // vn (rows grow downward)
+  b.at<double>(0, 3) = -0.8;
+  b.at<double>(2, 1) = -0.7;   // un^2 vn
+  b.at<double>(0, 0) = 0.1;
+  rig.alpha_poly = PolynomialAngleModel{a};
+  rig.beta_poly = PolynomialAngleModel{b};
+  return rig;
+}
+
+Rig RangeBandRig() {
+  Rig rig = CorrectedRig();
+  rig.range_models = {RangeBandModel{0.0, 20.0, {0.345, -27.45}, {-0.34, 20.2}},
+                      RangeBandModel{20.0, 40.0, {0.343, -27.3}, {-0.35, 20.6}},
+                      RangeBandModel{40.0, 1e9, {0.341, -27.2}, {-0.345, 20.5}}};
+  return rig;
+}
+
+class GeneralRoundTrip : public ::testing::TestWithParam<Case> {};
+
+// Point -> Project -> TriangulatePixel recovers the point over the whole
+// field of view for every model kind; and the projected pixel's angles are
+// the point's angles.
+TEST_P(GeneralRoundTrip, ProjectThenTriangulateRecoversThePoint) {
+  const Rig& rig = GetParam().rig;
+  const ViewAngleModel model(rig);
+  int checked = 0;
+  for (double a = -0.42; a <= 0.42; a += 0.06) {
+    for (double b = -0.3; b <= 0.3; b += 0.05) {
+      for (double z : {0.7, 1.5, 2.2, 3.0, 10.0, 60.0}) {
+        const Eigen::Vector3d p(z * std::tan(a), z * std::tan(b), z);
+        const auto q = model.Project(p);
+        ASSERT_TRUE(q.has_value()) << p.transpose();
+        const Triangulation t = model.TriangulatePixel(q->u_right, q->v_right, q->disparity_px());
+        ASSERT_EQ(t.status, TriangulationStatus::kOk);
+        EXPECT_THAT(t.point_m, PointNearRelative(p, 1e-8)) << "a=" << a << " b=" << b;
+        EXPECT_NEAR(model.AlphaAt(q->u_right, q->v_right, q->disparity_px()), std::atan2(p.x(), z),
+                    1e-10);
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 500);
+}
+
+INSTANTIATE_TEST_SUITE_P(Models, GeneralRoundTrip,
+                         ::testing::Values(Case{"Ideal", ThesisRig()},
+                                           Case{"CorrectiveModels", CorrectedRig()},
+                                           Case{"Polynomial", PolynomialRig()},
+                                           Case{"RangeBands", RangeBandRig()}),
+                         [](const auto& info) { return info.param.name; });
+
+TEST(ViewAngleModel, GeneralAnglesEqualTheLinearFormsWithoutExtensions) {
+  for (const Rig& rig : {ThesisRig(), CorrectedRig()}) {
+    const ViewAngleModel model(rig);
+    for (double u : {0.0, 33.3, 159.0})
+      for (double v : {0.0, 71.2, 119.0}) {
+        EXPECT_EQ(model.AlphaAt(u, v, 5.0), model.AlphaFromColumn(u));
+        EXPECT_EQ(model.BetaAt(u, v, 5.0), model.BetaFromRow(v, model.AlphaFromColumn(u)));
+      }
+  }
+}
+
+TEST(ViewAngleModel, PolynomialIsEvaluatedInNormalisedPixels) {
+  const Rig rig = PolynomialRig();
+  const ViewAngleModel model(rig);
+  // Image centre: un = vn = 0, only the constant terms remain.
+  EXPECT_NEAR(model.AlphaAt(79.5, 59.5, 3.0), 0.0, 1e-15);
+  EXPECT_NEAR(model.BetaAt(79.5, 59.5, 3.0), 0.1 * kDeg, 1e-15);
+  // Right edge of the centre row's last pixel: un = 1.
+  EXPECT_NEAR(model.AlphaAt(159.5, 59.5, 3.0), (27.0 + 1.2) * kDeg, 1e-12);
+  // Top edge, un = 0.5: beta = 0.1 + 19.5 + 0.8 + 0.7 * 0.25.
+  EXPECT_NEAR(model.BetaAt(119.5, -0.5, 3.0), (0.1 + 19.5 + 0.8 + 0.175) * kDeg, 1e-12);
+  EXPECT_NEAR(EvaluatePolynomial(rig.alpha_poly->coefficients, 0.5, -0.5),
+              27.0 * 0.5 + 1.2 * 0.125 + 0.9 * 0.5 * 0.25 - 0.05 * 0.5, 1e-12);
+}
+
+TEST(ViewAngleModel, RangeBandIsChosenByDisparity) {
+  const Rig rig = RangeBandRig();
+  const ViewAngleModel model(rig);
+  EXPECT_NEAR(model.AlphaAt(100, 50, 10.0), (0.345 * 100 - 27.45) * kDeg, 1e-12);
+  EXPECT_NEAR(model.AlphaAt(100, 50, 20.0), (0.343 * 100 - 27.3) * kDeg, 1e-12);  // [min, max)
+  EXPECT_NEAR(model.BetaAt(100, 50, 55.0), (-0.345 * 50 + 20.5) * kDeg, 1e-12);
+  // Outside every band: the nearest.
+  EXPECT_EQ(SelectRangeBand(rig.range_models, -3.0), &rig.range_models[0]);
+  Rig gap = rig;
+  gap.range_models = {RangeBandModel{10, 20, {0.3, -24}, {-0.3, 18}},
+                      RangeBandModel{30, 40, {0.31, -24}, {-0.3, 18}}};
+  EXPECT_EQ(SelectRangeBand(gap.range_models, 24.0), &gap.range_models[0]);
+  EXPECT_EQ(SelectRangeBand(gap.range_models, 26.0), &gap.range_models[1]);
+  EXPECT_EQ(SelectRangeBand({}, 26.0), nullptr);
+}
+
 TEST(ViewAngleModel, RefusesABadRig) {
   Rig rig;
   rig.baseline_m = 0;

@@ -59,6 +59,34 @@ TEST(RigFile, RoundTripsEveryField) {
   EXPECT_EQ(cv::norm(back.calibration->D1, rig.calibration->D1, cv::NORM_INF), 0.0);
 }
 
+TEST(RigFile, RoundTripsTheModelExtensions) {
+  testing::TempDir dir;
+  Rig rig;
+  rig.alpha_model = LinearAngleModel{0.35, -28.0};
+  rig.beta_model = LinearAngleModel{-0.33, 19.8};
+  cv::Mat a = (cv::Mat_<double>(4, 2) << 0.01, 0.02, 27.5, 0.0, 0.0, 0.3, 1.1, 0.0);
+  cv::Mat b = (cv::Mat_<double>(2, 4) << 0.0, -19.6, 0.0, -0.7, 0.0, 0.01, 0.0, 0.0);
+  rig.alpha_poly = PolynomialAngleModel{a};
+  rig.beta_poly = PolynomialAngleModel{b};
+  rig.range_models = {RangeBandModel{0, 35.5, {0.351, -28.1}, {-0.331, 19.7}},
+                      RangeBandModel{35.5, 1000, {0.352, -28.0}, {-0.332, 19.9}}};
+  const std::string path = dir / "rig.yml";
+  WriteRigFile(path, rig);
+  const Rig back = ReadRigFile(path);
+  ASSERT_TRUE(back.alpha_poly && back.beta_poly);
+  EXPECT_EQ(cv::norm(back.alpha_poly->coefficients, a, cv::NORM_INF), 0.0);
+  EXPECT_EQ(cv::norm(back.beta_poly->coefficients, b, cv::NORM_INF), 0.0);
+  ASSERT_EQ(back.range_models.size(), 2u);
+  EXPECT_DOUBLE_EQ(back.range_models[1].min_disparity_px, 35.5);
+  EXPECT_DOUBLE_EQ(back.range_models[1].max_disparity_px, 1000);
+  EXPECT_DOUBLE_EQ(back.range_models[0].alpha.slope_deg_per_px, 0.351);
+  EXPECT_DOUBLE_EQ(back.range_models[0].alpha.intercept_deg, -28.1);
+  EXPECT_DOUBLE_EQ(back.range_models[1].beta.slope_deg_per_px, -0.332);
+  EXPECT_DOUBLE_EQ(back.range_models[1].beta.intercept_deg, 19.9);
+  // CONTRACT's own keys are still there for tools that know only those.
+  EXPECT_DOUBLE_EQ(back.alpha_model->slope_deg_per_px, 0.35);
+}
+
 TEST(RigFile, MinimalRigHasNoOptionalParts) {
   testing::TempDir dir;
   const std::string path = dir / "rig.yml";
@@ -117,6 +145,16 @@ INSTANTIATE_TEST_SUITE_P(
                "D1: missing"},
         BadRig{"AlphaModelShape",
                std::string(kGood) + "alpha_model: [ 1., 2., 3. ]\n", "alpha_model: expected 1x2"},
+        BadRig{"RangeModelsShape",
+               std::string(kGood) +
+                   "range_models: !!opencv-matrix\n   rows: 1\n   cols: 4\n   dt: d\n   data: [ 0., 20., 0.3, -24. ]\n",
+               "range_models: expected N x 6"},
+        BadRig{"RangeModelsOverlap",
+               std::string(kGood) +
+                   "range_models: !!opencv-matrix\n   rows: 2\n   cols: 6\n   dt: d\n   data: [ 0., 20., 0.3, -24., -0.3, 18., 10., 30., 0.3, -24., -0.3, 18. ]\n",
+               "range_models[1]: bands must be sorted"},
+        BadRig{"AlphaPolyNotAMatrix", std::string(kGood) + "alpha_poly: 3.5\n",
+               "alpha_poly: expected an opencv-matrix"},
         BadRig{"NotYaml", "this: [is: not, yaml", "rig.yml"}),
     [](const auto& info) { return info.param.name; });
 
