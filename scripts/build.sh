@@ -12,9 +12,11 @@ case "$kind" in
     cmake --build build -j"$jobs" "$@"
     ;;
   asan)
-    # The test suite under AddressSanitizer + UBSan (no benchmarks).
+    # The test suite under AddressSanitizer + UBSan (no benchmarks). -O1 -g1:
+    # line numbers in the reports at a fraction of -O2 -g's compile and link
+    # time (the CI machine has two cores).
     cmake -S . -B build-asan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRAVEN_SANITIZE=ON \
-      -DRAVEN_BUILD_BENCH=OFF >/dev/null
+      -DCMAKE_CXX_FLAGS_RELWITHDEBINFO="-O1 -g1 -DNDEBUG" -DRAVEN_BUILD_BENCH=OFF >/dev/null
     cmake --build build-asan -j"$jobs" "$@"
     ;;
   *)
