@@ -7,7 +7,8 @@ add_executable(raven
   cmd_eval.cc
   cmd_register.cc
   cmd_calibrate.cc
+  cmd_disparity.cc
 )
-target_link_libraries(raven PRIVATE raven_io raven_eval raven_sim raven_pipeline raven_preprocess raven_stopgo raven_calibration raven_calibration_sim CLI11::CLI11 Threads::Threads)
+target_link_libraries(raven PRIVATE raven_io raven_eval raven_sim raven_pipeline raven_preprocess raven_stopgo raven_calibration raven_calibration_sim raven_dense CLI11::CLI11 Threads::Threads)
 set_target_properties(raven PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 raven_apply_flags(raven)

@@ -29,5 +29,7 @@ Command AddEvalCommand(CLI::App& root);
 Command AddRegisterCommand(CLI::App& root);
 // raven calibrate crosshair | chessboard | report   (cmd_calibrate.cc)
 Command AddCalibrateCommand(CLI::App& root);
+// raven disparity --left L --right R --max-disparity N --out D.pfm ...   (cmd_disparity.cc)
+Command AddDisparityCommand(CLI::App& root);
 
 }  // namespace raven::cli

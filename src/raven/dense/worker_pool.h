@@ -1,0 +1,54 @@
+// A fixed set of worker threads that run one task on every thread at once
+// and return when all have finished: the dense matcher splits each pass of
+// semi-global matching into image strips, one per thread. Threads are made
+// once (in the constructor), so a warm matcher starts no thread per frame.
+#pragma once
+
+#include <condition_variable>
+#include <exception>
+#include <mutex>
+#include <thread>
+#include <type_traits>
+#include <vector>
+
+namespace raven::dense {
+
+class WorkerPool {
+ public:
+  // threads >= 1; threads - 1 workers are started, the caller is thread 0.
+  // Throws std::invalid_argument when threads < 1.
+  explicit WorkerPool(int threads);
+  ~WorkerPool();
+  WorkerPool(const WorkerPool&) = delete;
+  WorkerPool& operator=(const WorkerPool&) = delete;
+
+  int size() const { return size_; }
+
+  // Calls fn(index) once for every index in [0, size()) concurrently (index
+  // 0 on the calling thread) and returns when all calls have returned. The
+  // first exception thrown by any call is rethrown here. Not reentrant.
+  template <typename Fn>
+  void Run(Fn&& fn) {
+    using F = std::remove_reference_t<Fn>;
+    RunErased([](void* ctx, int index) { (*static_cast<F*>(ctx))(index); }, &fn);
+  }
+
+ private:
+  using Invoker = void (*)(void*, int);
+  void RunErased(Invoker invoke, void* ctx);
+  void WorkerLoop(int index);
+  void Call(int index);
+
+  int size_ = 1;
+  std::vector<std::thread> workers_;
+  std::mutex mutex_;
+  std::condition_variable start_cv_, done_cv_;
+  Invoker invoke_ = nullptr;
+  void* ctx_ = nullptr;
+  long generation_ = 0;   // bumped for every Run
+  int pending_ = 0;       // workers that have not finished the current Run
+  bool stop_ = false;
+  std::exception_ptr error_;
+};
+
+}  // namespace raven::dense
