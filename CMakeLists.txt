@@ -46,6 +46,7 @@ add_subdirectory(src/raven/stopgo)
 add_subdirectory(src/raven/sim)
 add_subdirectory(src/raven/eval)
 add_subdirectory(src/raven/calibration)
+add_subdirectory(src/raven/recognition)
 add_subdirectory(src/raven/dense)
 
 # The CLI: a thin layer over the library.

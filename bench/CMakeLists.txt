@@ -6,9 +6,11 @@ add_executable(raven_bench
   features_bench.cc
   pipeline_bench.cc
   preprocess_bench.cc
+  recognition_bench.cc
   sim_bench.cc
   stopgo_bench.cc
 )
 target_link_libraries(raven_bench PRIVATE raven_pipeline raven_sim raven_features raven_cluster raven_preprocess raven_stopgo raven_dense opencv_imgproc opencv_video opencv_calib3d benchmark::benchmark benchmark::benchmark_main)
 set_target_properties(raven_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_link_libraries(raven_bench PRIVATE raven_recognition raven_recognition_eval)
 raven_apply_flags(raven_bench)

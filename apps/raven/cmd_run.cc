@@ -16,6 +16,8 @@
 #include "raven/io/rig_file.h"
 #include "raven/pipeline/raven_pipeline.h"
 #include "raven/pipeline/runner.h"
+#include "raven/recognition/label_detections.h"
+#include "raven/recognition/library_file.h"
 #include "raven/source/stereo_source.h"
 #include "raven/stopgo/stopgo_pipeline.h"
 
@@ -26,6 +28,7 @@ struct RunFlags {
   std::string sequence, left, right;
   std::vector<std::string> rig;
   std::string pipeline = "raven";
+  std::string library;  // --library: object library labelling each detection (thesis 3.8)
   std::string stopgo_classifier = "full";  // --pipeline stopgo: A.2 classifier
   bool stopgo_tolerance = false;           // --pipeline stopgo: A.2 misclassification tolerance
   std::string out, video;
@@ -113,6 +116,12 @@ Command AddRunCommand(CLI::App& root) {
   app->add_flag("--stopgo-tolerance", flags->stopgo_tolerance,
                 "--pipeline stopgo: pair leftover features with neighbouring classes (A.2's "
                 "misclassification tolerance: one neighbour digit one step off; default off)");
+  app->add_option("--library", flags->library,
+                  "Object library (raven library build --out LIB; the five thesis signs: "
+                  "build/signs.ravenlib): each detection's box in the right image is recognised "
+                  "(thesis 3.8 multiscale nominal frequency) and its \"label\" / \"label_score\" "
+                  "set; null when nothing matches. Default: no labelling (label null)")
+      ->check(CLI::ExistingFile);
   app->add_option("--out", flags->out, "Detections JSON-lines file to write");
   app->add_option("--video", flags->video,
                   "Annotated video to write (.mp4, mp4v codec; .avi for MJPG): the right image, "
@@ -240,7 +249,13 @@ Command AddRunCommand(CLI::App& root) {
     } else {
       pipeline = std::make_unique<RavenPipeline>(rig_model, options);
     }
-    FramePipeline& configured = *pipeline;
+    // --library: label the detections after the pipeline (a decorator, so the
+    // runner and the writers are unchanged; labelling counts in the latency).
+    std::unique_ptr<FramePipeline> labelling;
+    if (!f.library.empty())
+      labelling = std::make_unique<recognition::LabellingPipeline>(
+          *pipeline, recognition::ObjectRecognizer(recognition::ReadLibraryFile(f.library)));
+    FramePipeline& configured = labelling ? *labelling : *pipeline;
 
     RunOptions run;
     run.detections_path = f.out;

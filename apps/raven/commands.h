@@ -29,6 +29,10 @@ Command AddEvalCommand(CLI::App& root);
 Command AddRegisterCommand(CLI::App& root);
 // raven calibrate crosshair | chessboard | report   (cmd_calibrate.cc)
 Command AddCalibrateCommand(CLI::App& root);
+// raven library build --images DIR --out LIB | views | eval   (cmd_library.cc)
+Command AddLibraryCommand(CLI::App& root);
+// raven recognize --library LIB IMAGE...   (cmd_recognize.cc)
+Command AddRecognizeCommand(CLI::App& root);
 // raven disparity --left L --right R --max-disparity N --out D.pfm ...   (cmd_disparity.cc)
 Command AddDisparityCommand(CLI::App& root);
 

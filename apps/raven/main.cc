@@ -29,6 +29,8 @@ int main(int argc, char** argv) {
   commands.push_back(raven::cli::AddEvalCommand(app));
   commands.push_back(raven::cli::AddRegisterCommand(app));
   commands.push_back(raven::cli::AddCalibrateCommand(app));
+  commands.push_back(raven::cli::AddLibraryCommand(app));
+  commands.push_back(raven::cli::AddRecognizeCommand(app));
   commands.push_back(raven::cli::AddDisparityCommand(app));
 
   try {

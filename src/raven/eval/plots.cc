@@ -246,6 +246,11 @@ std::string PlotOptions::Check() const {
   return {};
 }
 
+void RunGnuplotScript(const std::string& executable, const fs::path& script, const fs::path& log,
+                      double timeout_s) {
+  RunGnuplot(executable, script, log, timeout_s);
+}
+
 std::string FindExecutable(const std::string& name) {
   auto executable = [](const fs::path& p) {
     struct stat st {};

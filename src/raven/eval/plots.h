@@ -46,6 +46,15 @@ struct PlotResult {
 // first match on $PATH. Empty when there is none.
 std::string FindExecutable(const std::string& name);
 
+// Runs gnuplot (executable: a path, e.g. FindExecutable's result) on script
+// with stdin from /dev/null and stdout + stderr to log; kills it after
+// timeout_s. Throws std::runtime_error when it cannot be started, times out,
+// or exits non-zero (with its first error line from log). The runner of
+// WritePlots, public so that other stages' plots (recognition's threshold
+// characteristics) use the same one.
+void RunGnuplotScript(const std::string& executable, const std::filesystem::path& script,
+                      const std::filesystem::path& log, double timeout_s);
+
 // Draws every plot into out_dir (which must exist). The gnuplot data and
 // script go to a temporary folder inside out_dir (removed afterwards); the
 // PNGs are rendered there and renamed into out_dir, so a PNG in out_dir is
