@@ -42,6 +42,7 @@ add_subdirectory(src/raven/match)
 add_subdirectory(src/raven/range)
 add_subdirectory(src/raven/view)
 add_subdirectory(src/raven/pipeline)
+add_subdirectory(src/raven/live)
 add_subdirectory(src/raven/stopgo)
 add_subdirectory(src/raven/sim)
 add_subdirectory(src/raven/eval)
@@ -51,6 +52,9 @@ add_subdirectory(src/raven/dense)
 
 # The CLI: a thin layer over the library.
 add_subdirectory(apps/raven)
+
+# Fuzz targets (issue 10): a library the tests replay; libFuzzer programs with RAVEN_FUZZ.
+add_subdirectory(fuzz)
 
 if(RAVEN_BUILD_BENCH AND NOT RAVEN_SANITIZE)
   find_package(benchmark REQUIRED)

@@ -4,13 +4,16 @@ add_executable(raven_bench
   cluster_bench.cc
   dense_bench.cc
   features_bench.cc
+  live_bench.cc
   pipeline_bench.cc
   preprocess_bench.cc
   recognition_bench.cc
   sim_bench.cc
   stopgo_bench.cc
 )
-target_link_libraries(raven_bench PRIVATE raven_pipeline raven_sim raven_features raven_cluster raven_preprocess raven_stopgo raven_dense opencv_imgproc opencv_video opencv_calib3d benchmark::benchmark benchmark::benchmark_main)
-set_target_properties(raven_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
+target_link_libraries(raven_bench PRIVATE raven_pipeline raven_sim raven_features raven_cluster raven_preprocess raven_stopgo opencv_imgproc opencv_video opencv_calib3d benchmark::benchmark benchmark::benchmark_main)
+target_link_libraries(raven_bench PRIVATE raven_dense)
+target_link_libraries(raven_bench PRIVATE raven_live)
 target_link_libraries(raven_bench PRIVATE raven_recognition raven_recognition_eval)
+set_target_properties(raven_bench PROPERTIES RUNTIME_OUTPUT_DIRECTORY ${PROJECT_BINARY_DIR})
 raven_apply_flags(raven_bench)

@@ -5,8 +5,24 @@ set(RAVEN_WARNINGS -Wall -Wextra -Wpedantic)
 set(RAVEN_SANITIZER_FLAGS -fsanitize=address,undefined -fno-omit-frame-pointer
     -fno-sanitize-recover=undefined)
 
+# Issue 10: libFuzzer builds (clang only; scripts/fuzz.sh, build-fuzz) and
+# ThreadSanitizer builds of the threaded tests (scripts/test.sh, build-tsan).
+option(RAVEN_FUZZ "Build the libFuzzer targets of fuzz/ (clang; instruments every library)" OFF)
+option(RAVEN_SANITIZE_THREAD "Build with ThreadSanitizer (the threaded tests)" OFF)
+set(RAVEN_FUZZ_FLAGS -fsanitize=address,undefined -fno-sanitize-recover=undefined
+    -fno-omit-frame-pointer -g)
+set(RAVEN_TSAN_FLAGS -fsanitize=thread -fno-omit-frame-pointer -g)
+
 function(raven_apply_flags target)
   target_compile_options(${target} PRIVATE ${RAVEN_WARNINGS})
+  if(RAVEN_FUZZ)
+    target_compile_options(${target} PRIVATE -fsanitize=fuzzer-no-link ${RAVEN_FUZZ_FLAGS})
+    target_link_options(${target} PRIVATE ${RAVEN_FUZZ_FLAGS})
+  endif()
+  if(RAVEN_SANITIZE_THREAD)
+    target_compile_options(${target} PRIVATE ${RAVEN_TSAN_FLAGS})
+    target_link_options(${target} PRIVATE ${RAVEN_TSAN_FLAGS})
+  endif()
   if(RAVEN_SANITIZE)
     target_compile_options(${target} PRIVATE ${RAVEN_SANITIZER_FLAGS})
     target_link_options(${target} PRIVATE ${RAVEN_SANITIZER_FLAGS})

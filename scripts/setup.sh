@@ -10,6 +10,8 @@ PACKAGES=(
   libgtest-dev libgmock-dev libbenchmark-dev
   gnuplot-nox            # plots of raven eval (pngcairo terminal)
   ffmpeg                 # mp4 encoding/decoding for OpenCV's video I/O
+  clang libclang-rt-14-dev  # libFuzzer + sanitizer runtimes for scripts/fuzz.sh (issue 10)
+  xvfb xauth             # raven run --show end-to-end test under xvfb-run (tests/raven/live)
 )
 
 missing=()

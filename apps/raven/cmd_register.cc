@@ -14,6 +14,7 @@
 
 #include "commands.h"
 #include "raven/preprocess/registration.h"
+#include "raven/source/image_file.h"
 
 namespace raven::cli {
 namespace {
@@ -24,17 +25,10 @@ struct RegisterFlags {
   bool verbose = false;
 };
 
-cv::Mat ReadColour(const std::string& path) {
-  if (!std::filesystem::is_regular_file(path)) throw std::runtime_error(path + ": no such file");
-  cv::Mat image;
-  try {
-    image = cv::imread(path, cv::IMREAD_COLOR);  // gray, 16-bit, 4-channel -> 8-bit BGR
-  } catch (const cv::Exception& e) {
-    throw std::runtime_error(path + ": cannot decode image (" + e.what() + ")");
-  }
-  if (image.empty()) throw std::runtime_error(path + ": cannot decode image (not a PNG/JPEG?)");
-  return image;
-}
+// The header is checked before decoding (a crafted size is refused, a
+// truncated file named): the same path the sources read images through.
+// Grey, 16-bit and 4-channel images become 8-bit BGR.
+cv::Mat ReadColour(const std::string& path) { return ReadImageFileChecked(path); }
 
 }  // namespace
 

@@ -3,6 +3,8 @@
 // (CONTRACT "Detections"), optionally an annotated video. A thin layer over
 // raven::RunPipeline.
 #include <algorithm>
+#include <atomic>
+#include <csignal>
 #include <cmath>
 #include <cstdio>
 #include <filesystem>
@@ -13,7 +15,11 @@
 #include <vector>
 
 #include "commands.h"
+#include "raven/dense/dense_outputs.h"
+#include "raven/io/records.h"
 #include "raven/io/rig_file.h"
+#include "raven/live/live_display.h"
+#include "raven/live/recorder.h"
 #include "raven/pipeline/raven_pipeline.h"
 #include "raven/pipeline/runner.h"
 #include "raven/recognition/label_detections.h"
@@ -28,10 +34,10 @@ struct RunFlags {
   std::string sequence, left, right;
   std::vector<std::string> rig;
   std::string pipeline = "raven";
-  std::string library;  // --library: object library labelling each detection (thesis 3.8)
   std::string stopgo_classifier = "full";  // --pipeline stopgo: A.2 classifier
   bool stopgo_tolerance = false;           // --pipeline stopgo: A.2 misclassification tolerance
   std::string out, video;
+  std::string library;  // --library: object library labelling each detection (thesis 3.8)
   int64_t max_frames = -1;
   bool timings = false, quiet = false;
   std::string scheme = "blurred-half";
@@ -49,7 +55,20 @@ struct RunFlags {
   std::string registration_apply = "warp";
   int register_every = 1;
   bool infinity_disparity = false;
+  // Live operation (issue 8).
+  bool show = false, calibration_mode = false, dense = false;
+  std::string show_snapshot, record;
+  std::string runtime = "auto";
+  double rate_fps = 0;
 };
+
+// SIGINT / SIGTERM: finish the frame in hand, close the files, exit 130 / 143.
+std::atomic<bool> g_stop_requested{false};
+volatile std::sig_atomic_t g_stop_signal = 0;
+extern "C" void OnStopSignal(int signal_number) {
+  g_stop_signal = signal_number;
+  g_stop_requested.store(true);
+}
 
 OverlapMerge ParseMerge(const std::string& s) {
   if (s == "union") return OverlapMerge::kUnion;
@@ -116,13 +135,13 @@ Command AddRunCommand(CLI::App& root) {
   app->add_flag("--stopgo-tolerance", flags->stopgo_tolerance,
                 "--pipeline stopgo: pair leftover features with neighbouring classes (A.2's "
                 "misclassification tolerance: one neighbour digit one step off; default off)");
+  app->add_option("--out", flags->out, "Detections JSON-lines file to write");
   app->add_option("--library", flags->library,
                   "Object library (raven library build --out LIB; the five thesis signs: "
                   "build/signs.ravenlib): each detection's box in the right image is recognised "
                   "(thesis 3.8 multiscale nominal frequency) and its \"label\" / \"label_score\" "
                   "set; null when nothing matches. Default: no labelling (label null)")
       ->check(CLI::ExistingFile);
-  app->add_option("--out", flags->out, "Detections JSON-lines file to write");
   app->add_option("--video", flags->video,
                   "Annotated video to write (.mp4, mp4v codec; .avi for MJPG): the right image, "
                   "object windows and ranges");
@@ -190,6 +209,50 @@ Command AddRunCommand(CLI::App& root) {
                 "of a camera about the vertical axis adds about f tan(yaw) to every disparity, "
                 "the error the thesis's preprocessor could not see, 4.2) and remove it (off by "
                 "default: the far background of a scene is not at infinity)");
+  // Live operation.
+  app->add_flag("--show", flags->show,
+                "Open a live window (needs a display; on a headless machine use xvfb-run): the right "
+                "image with the object windows, range, size and label; a top-down map with range "
+                "rings every 10 m to 60 m; frame rate, latency, per-stage timings and dropped "
+                "frames. " + live::LiveDisplay::KeyHelp() + ". Without --show no window is opened");
+  app->add_flag("--calibration-mode", flags->calibration_mode,
+                "With --show (implied): both images side by side with red cross-hairs over each "
+                "centre (thesis 4.5) and the live registration estimate (vertical shift px, roll "
+                "deg) and the row-alignment error px it implies, for aligning the cameras");
+  app->add_flag("--dense", flags->dense,
+                "With --show: a live dense depth view beside the HUD (census + semi-global "
+                "matching, raven/dense; left-reference, near red, far blue, colours fixed to the "
+                "disparity range 0 .. f s / --min-range-m). Computed from the raw pair: with an "
+                "OpenCV calibration in the rig the rows are not rectified for it");
+  app->add_option("--show-snapshot", flags->show_snapshot,
+                  "With --show: write the last image the window showed to this PNG when the run "
+                  "ends (for scripts and tests)")
+      ->type_name("FILE.png");
+  app->add_option("--record", flags->record,
+                  "Record the raw pairs as a sequence folder (CONTRACT: DIR/rig.yml, "
+                  "DIR/left/000000.png, DIR/right/000000.png, numbered in recording order) for "
+                  "later replay (--sequence DIR, raven view) and calibration; DIR must not hold a "
+                  "recording yet. Each image is written whole (temp file + rename)")
+      ->type_name("DIR");
+  app->add_option("--runtime", flags->runtime,
+                  "single (read, process, write in turn on one thread) | pipelined (capture, "
+                  "processing and output/display on three threads with bounded queues; cameras: "
+                  "the newest frame wins, drops counted) | auto (default: pipelined for cameras, "
+                  "--show and --record, single otherwise). Detections are identical either way for "
+                  "files")
+      ->check(CLI::IsMember({"auto", "single", "pipelined"}));
+  app->add_option("--rate", flags->rate_fps,
+                  "Read at most this many pairs per second, frames per second (replay a recording "
+                  "in real time; default 0: as fast as possible)")
+      ->check(CLI::Range(0.0, 10000.0));
+  app->footer(std::string(app->get_footer()) +
+              "\nStopping: SIGINT (Ctrl-C) or SIGTERM finish the frame being processed, write its "
+              "line, close the\ndetections file and finalise the video and recording, then exit "
+              "130 (SIGINT) or 143 (SIGTERM); q in the --show window ends the run the same way with exit 0.\nEvery detections line is flushed as written, so "
+              "a killed run (SIGKILL) loses only the frames not yet written:\nthe frame in flight (--runtime "
+              "single), or also the few waiting in the queues (pipelined, at most 4).\nCamera faults: "
+              "a camera that stalls or disconnects is reported on stderr within 0.5 s; grabs are "
+              "\nretried (3.3) and the run ends cleanly when no pair arrives for 5 s.");
 
   c.run = [=]() -> int {
     const RunFlags& f = *flags;
@@ -279,7 +342,94 @@ Command AddRunCommand(CLI::App& root) {
       if (!f.quiet) std::cerr << "raven run: warning: " << line << "\n";
     };
     std::cerr.flush();
-    const RunSummary s = RunPipeline(*source, configured, run, progress, warning);
+    // Live operation: the display and the recorder observe every processed
+    // frame (on the output thread when pipelined).
+    const bool show = f.show || f.calibration_mode;
+    run.max_rate_fps = f.rate_fps;
+    run.pipelined = f.runtime == "pipelined" ||
+                    (f.runtime == "auto" && (source->IsLive() || show || !f.record.empty()));
+    std::unique_ptr<live::LiveDisplay> display;
+    std::unique_ptr<live::SequenceRecorder> recorder;
+    std::vector<TruthFrame> truth;
+    if (show) {
+      live::LiveDisplayOptions display_options;
+      display_options.calibration_mode = f.calibration_mode;
+      display_options.final_snapshot_path = f.show_snapshot;
+      display_options.stop = &g_stop_requested;
+      display_options.hud.map.hfov_deg = rig_model.hfov_deg;
+      // A live readout needs a few updates a second, not one per frame.
+      display_options.calibration_estimate_every = source->IsLive() ? 5 : 1;
+      display = std::make_unique<live::LiveDisplay>(display_options);
+      const std::string truth_path = f.sequence.empty() ? "" : f.sequence + "/truth.jsonl";
+      if (!truth_path.empty() && std::filesystem::exists(truth_path)) truth = ReadTruthFile(truth_path);
+    }
+    if (!f.record.empty()) {
+      live::RecorderOptions recorder_options;
+      recorder_options.dir = f.record;
+      recorder = std::make_unique<live::SequenceRecorder>(recorder_options, rig_model);
+    }
+    std::unique_ptr<dense::DenseDepthView> depth;
+    if (display && f.dense) {
+      dense::DenseOptions dense_options;
+      // The disparity of the nearest range searched: d = f s / z (eq. 3-15).
+      const double focal_px = dense::DenseFocalLengthPx(rig_model, rig_model.image_width);
+      dense_options.max_disparity = std::clamp(
+          static_cast<int>(std::ceil(focal_px * rig_model.baseline_m / f.min_range_m)), 1, 2000);
+      depth = std::make_unique<dense::DenseDepthView>(dense_options,
+                                                      dense::ColouriseForRange(dense_options));
+    }
+    RunObserver observer;
+    if (display || recorder) {
+      const std::string described = source->Describe();
+      observer = [&, described](const RunFrameView& v) {
+        if (recorder) recorder->Write(v.frame.left, v.frame.right);
+        if (!display) return true;
+        live::DisplayInput in;
+        in.left = &v.frame.left;
+        in.right = &v.frame.right;
+        in.matched_right = &v.matched_right;
+        in.objects = &v.result.detections;
+        const int64_t index = v.frame.index;
+        if (index >= 0 && index < static_cast<int64_t>(truth.size()) && truth[index].frame == index)
+          in.truth = &truth[index].objects;
+        in.status.frame = index;
+        in.status.latency_ms = v.latency_ms;
+        in.status.end_to_end_ms = v.capture_to_output_ms;
+        in.status.timings = v.result.timings;
+        in.status.frames_dropped = v.frames_dropped;
+        in.status.recording = recorder != nullptr;
+        in.status.source = described;
+        if (depth) {
+          in.side_view = &depth->Update(v.frame.left, v.frame.right);
+          in.side_view_title = "dense depth (left ref.)";
+        }
+        return display->Show(in);
+      };
+    }
+    g_stop_requested.store(false);
+    run.stop = &g_stop_requested;
+    struct sigaction action {};
+    action.sa_handler = OnStopSignal;
+    sigemptyset(&action.sa_mask);
+    struct sigaction old_int {}, old_term {};
+    sigaction(SIGINT, &action, &old_int);
+    sigaction(SIGTERM, &action, &old_term);
+    RunSummary s;
+    try {
+      s = RunPipeline(*source, configured, run, progress, warning, observer);
+    } catch (...) {
+      sigaction(SIGINT, &old_int, nullptr);
+      sigaction(SIGTERM, &old_term, nullptr);
+      throw;
+    }
+    sigaction(SIGINT, &old_int, nullptr);
+    sigaction(SIGTERM, &old_term, nullptr);
+    if (display) display->Close();
+    if (s.frames_dropped > 0 && !f.quiet)
+      std::cerr << "raven run: " << s.frames_dropped
+                << " frames dropped (newest frame wins while processing is busy)\n";
+    if (recorder && !f.quiet)
+      std::cerr << "raven run: recorded " << recorder->frames_written() << " pairs to " << f.record << "\n";
     if (!s.end_reason.empty()) std::cerr << "raven run: source ended early: " << s.end_reason << "\n";
     if (!f.quiet) {
       std::fprintf(stderr,
@@ -291,7 +441,11 @@ Command AddRunCommand(CLI::App& root) {
                    s.stage_ms_mean.registration_ms, s.stage_ms_mean.features_ms, s.stage_ms_mean.zoom_ms,
                    s.stage_ms_mean.correspondence_ms, s.stage_ms_mean.depth_ms);
     }
-    return s.frames_processed > 0 ? 0 : 1;
+    if (s.interrupted) {
+      if (!f.quiet) std::cerr << "raven run: interrupted; outputs closed after frame " << s.frames_processed << "\n";
+      return g_stop_signal == SIGTERM ? 143 : 130;
+    }
+    return s.frames_processed > 0 || s.stopped_by_observer ? 0 : 1;
   };
   return c;
 }

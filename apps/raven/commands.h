@@ -35,5 +35,7 @@ Command AddLibraryCommand(CLI::App& root);
 Command AddRecognizeCommand(CLI::App& root);
 // raven disparity --left L --right R --max-disparity N --out D.pfm ...   (cmd_disparity.cc)
 Command AddDisparityCommand(CLI::App& root);
+// raven view: play a sequence (and its detections) in the live window.
+Command AddViewCommand(CLI::App& root);
 
 }  // namespace raven::cli

@@ -32,6 +32,7 @@ int main(int argc, char** argv) {
   commands.push_back(raven::cli::AddLibraryCommand(app));
   commands.push_back(raven::cli::AddRecognizeCommand(app));
   commands.push_back(raven::cli::AddDisparityCommand(app));
+  commands.push_back(raven::cli::AddViewCommand(app));
 
   try {
     app.parse(argc, argv);
@@ -43,6 +44,16 @@ int main(int argc, char** argv) {
     return app.exit(e);
   } catch (const CLI::ParseError& e) {
     // Usage errors: one line, exit 2 (CONTRACT).
+    if (argc > 1 && argv[1][0] != '-' && app.get_subcommands().empty()) {
+      // CLI11 reports "A subcommand is required" for a misspelt one: name it.
+      bool known = false;
+      for (const CLI::App* sub : app.get_subcommands([](CLI::App*) { return true; }))
+        known = known || sub->get_name() == argv[1];
+      if (!known) {
+        std::cerr << "raven: unknown subcommand '" << argv[1] << "' (see 'raven --help')\n";
+        return 2;
+      }
+    }
     std::cerr << "raven: " << e.what() << " (see 'raven --help')\n";
     return 2;
   }

@@ -147,9 +147,10 @@ std::string Rig::Check() const {
       if (!e.empty()) return e;
     }
     if (std::string e = CheckMatrix(c.R, "R", 3, 3); !e.empty()) return e;
+    // T as a column (stereoCalibrate) or a row; either way R and |T| are
+    // still checked below.
     if (std::string e = CheckMatrix(c.T, "T", 3, 1); !e.empty()) {
-      if (CheckMatrix(c.T, "T", 1, 3).empty()) return {};
-      return e;
+      if (!CheckMatrix(c.T, "T", 1, 3).empty()) return e;
     }
     cv::Mat r;
     c.R.convertTo(r, CV_64F);

@@ -36,47 +36,6 @@ constexpr int kPlottedErrors[] = {kErrorX, kErrorY, kErrorZ, kErrorWidth, kError
 // Colours per pipeline (colour-blind safe pair, then more for safety).
 constexpr const char* kColours[] = {"#0072B2", "#D55E00", "#009E73", "#CC79A7"};
 
-// A folder removed with everything in it when it goes out of scope.
-class TempDir {
- public:
-  explicit TempDir(const fs::path& parent) {
-    static std::atomic<int> counter{0};
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      fs::path candidate = parent / (".raven-eval-plots." + std::to_string(::getpid()) + "." +
-                                     std::to_string(counter++));
-      std::error_code ec;
-      if (fs::create_directory(candidate, ec)) {
-        path_ = candidate;
-        return;
-      }
-      if (ec && ec != std::errc::file_exists)
-        throw std::runtime_error(candidate.string() + ": cannot create folder: " + ec.message());
-    }
-    throw std::runtime_error(parent.string() + ": cannot create a temporary folder");
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-// A gnuplot single-quoted string: everything literal except '' for '.
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "''";
-    else if (c == '\n' || c == '\r') out += ' ';
-    else out += c;
-  }
-  return out + "'";
-}
-
 std::string Number(double v) {
   if (!std::isfinite(v)) return "NaN";
   char buffer[64];
@@ -236,6 +195,37 @@ double NiceStep(double step) {
 
 }  // namespace
 
+ScratchDir::ScratchDir(const fs::path& parent, const std::string& prefix) {
+  static std::atomic<int> counter{0};
+  for (int attempt = 0; attempt < 100; ++attempt) {
+    fs::path candidate =
+        parent / (prefix + "." + std::to_string(::getpid()) + "." + std::to_string(counter++));
+    std::error_code ec;
+    if (fs::create_directory(candidate, ec)) {
+      path_ = candidate;
+      return;
+    }
+    if (ec && ec != std::errc::file_exists)
+      throw std::runtime_error(candidate.string() + ": cannot create folder: " + ec.message());
+  }
+  throw std::runtime_error(parent.string() + ": cannot create a temporary folder");
+}
+
+ScratchDir::~ScratchDir() {
+  std::error_code ignored;
+  fs::remove_all(path_, ignored);
+}
+
+std::string GnuplotQuote(const std::string& s) {
+  std::string out = "'";
+  for (char c : s) {
+    if (c == '\'') out += "''";
+    else if (c == '\n' || c == '\r') out += ' ';
+    else out += c;
+  }
+  return out + "'";
+}
+
 std::string PlotOptions::Check() const {
   if (gnuplot.empty()) return "gnuplot: empty executable name";
   if (width_px < 100 || width_px > 10000 || height_px < 100 || height_px > 10000)
@@ -282,7 +272,7 @@ PlotResult WritePlots(const std::vector<PipelineReport>& pipelines, const fs::pa
   result.gnuplot_found = true;
   if (!fs::is_directory(out_dir)) throw std::runtime_error(out_dir.string() + ": not a folder");
 
-  TempDir temp(out_dir);
+  ScratchDir temp(out_dir, ".raven-eval-plots");
   std::ostringstream gp;
   gp << "# Written by raven eval: confidence and relative errors against normalized distance.\n"
      << "set terminal pngcairo size " << options.width_px << "," << options.height_px
@@ -333,23 +323,23 @@ PlotResult WritePlots(const std::vector<PipelineReport>& pipelines, const fs::pa
       PlotFile plot{"confidence_" + base + ".png", target.id, "confidence",
                     "Confidence in detection, " + who};
       gp << "\n# " << plot.title << "\n"
-         << "set output " << Quote((temp.path() / plot.file).string()) << "\n"
-         << "set multiplot layout 2,1 title " << Quote(plot.title) << "\n"
+         << "set output " << GnuplotQuote((temp.path() / plot.file).string()) << "\n"
+         << "set multiplot layout 2,1 title " << GnuplotQuote(plot.title) << "\n"
          << "set yrange [0:1.05]\nset ylabel 'confidence'\n"
          << "set xrange [" << Number(x_hi) << ":" << Number(x_lo) << "]\n"
          << "set xlabel 'normalized distance (range / sqrt(width * height))'\n"
          << "plot ";
       for (size_t i = 0, n = 0; i < pipelines.size(); ++i) {
         if (data[i].empty()) continue;
-        gp << (n++ ? ", " : "") << Quote(data[i]) << " using 1:3 with linespoints lw 2 pt 7 ps 0.5 lc rgb '"
-           << kColours[i % 4] << "' title " << Quote(pipelines[i].name);
+        gp << (n++ ? ", " : "") << GnuplotQuote(data[i]) << " using 1:3 with linespoints lw 2 pt 7 ps 0.5 lc rgb '"
+           << kColours[i % 4] << "' title " << GnuplotQuote(pipelines[i].name);
       }
       gp << "\nset xrange [" << Number(r_hi) << ":" << Number(r_lo) << "]\n"
          << "set xlabel 'range (m)'\nplot ";
       for (size_t i = 0, n = 0; i < pipelines.size(); ++i) {
         if (data[i].empty()) continue;
-        gp << (n++ ? ", " : "") << Quote(data[i]) << " using 2:3 with linespoints lw 2 pt 7 ps 0.5 lc rgb '"
-           << kColours[i % 4] << "' title " << Quote(pipelines[i].name);
+        gp << (n++ ? ", " : "") << GnuplotQuote(data[i]) << " using 2:3 with linespoints lw 2 pt 7 ps 0.5 lc rgb '"
+           << kColours[i % 4] << "' title " << GnuplotQuote(pipelines[i].name);
       }
       gp << "\nunset multiplot\nset output\n";
       planned.push_back(std::move(plot));
@@ -366,12 +356,12 @@ PlotResult WritePlots(const std::vector<PipelineReport>& pipelines, const fs::pa
       y.Add(0.0);  // keep the zero line in view
       const auto [y_lo, y_hi] = Padded(y, 1.0, 0.08);
       gp << "\n# " << plot.title << "\n"
-         << "set output " << Quote((temp.path() / plot.file).string()) << "\n"
-         << "set title " << Quote(plot.title) << "\n"
+         << "set output " << GnuplotQuote((temp.path() / plot.file).string()) << "\n"
+         << "set title " << GnuplotQuote(plot.title) << "\n"
          << "set xrange [" << Number(x_hi) << ":" << Number(x_lo) << "]\n"
          << "set xlabel 'normalized distance (range / sqrt(width * height))'\n"
          << "set yrange [" << Number(y_lo) << ":" << Number(y_hi) << "]\n"
-         << "set ylabel " << Quote(positional ? "relative " + kind + " error (% of straight-line distance)"
+         << "set ylabel " << GnuplotQuote(positional ? "relative " + kind + " error (% of straight-line distance)"
                                               : "relative " + kind + " error (% of true " + kind + ")")
          << "\nset y2range [0:1.05]\nset y2tics\nset y2label 'confidence'\n";
       if (size_m) {
@@ -384,10 +374,10 @@ PlotResult WritePlots(const std::vector<PipelineReport>& pipelines, const fs::pa
       gp << "plot 0 axes x1y1 with lines lc rgb '#999999' notitle";
       for (size_t i = 0; i < pipelines.size(); ++i) {
         if (data[i].empty()) continue;
-        gp << ", " << Quote(data[i]) << " using 1:" << 4 + k << " with points pt 7 ps 0.7 lc rgb '"
-           << kColours[i % 4] << "' title " << Quote(pipelines[i].name + " error");
-        gp << ", " << Quote(data[i]) << " using 1:3 axes x1y2 with lines dt 2 lw 1.5 lc rgb '"
-           << kColours[i % 4] << "' title " << Quote(pipelines[i].name + " confidence");
+        gp << ", " << GnuplotQuote(data[i]) << " using 1:" << 4 + k << " with points pt 7 ps 0.7 lc rgb '"
+           << kColours[i % 4] << "' title " << GnuplotQuote(pipelines[i].name + " error");
+        gp << ", " << GnuplotQuote(data[i]) << " using 1:3 axes x1y2 with lines dt 2 lw 1.5 lc rgb '"
+           << kColours[i % 4] << "' title " << GnuplotQuote(pipelines[i].name + " confidence");
       }
       gp << "\nset output\nunset title\nunset y2tics\nunset y2label\nset y2range [*:*]\n";
       if (size_m) gp << "unset link x2\nunset x2tics\nunset x2label\nset xtics mirror\n";

@@ -46,6 +46,25 @@ struct PlotResult {
 // first match on $PATH. Empty when there is none.
 std::string FindExecutable(const std::string& name);
 
+// A folder (parent/prefix.PID.N) removed with everything in it when it goes
+// out of scope: the scratch space of a plot run. Throws std::runtime_error
+// when it cannot be created.
+class ScratchDir {
+ public:
+  ScratchDir(const std::filesystem::path& parent, const std::string& prefix);
+  ScratchDir(const ScratchDir&) = delete;
+  ScratchDir& operator=(const ScratchDir&) = delete;
+  ~ScratchDir();
+  const std::filesystem::path& path() const { return path_; }
+
+ private:
+  std::filesystem::path path_;
+};
+
+// A gnuplot single-quoted string: everything literal except '' for ' (line
+// breaks become spaces).
+std::string GnuplotQuote(const std::string& s);
+
 // Runs gnuplot (executable: a path, e.g. FindExecutable's result) on script
 // with stdin from /dev/null and stdout + stderr to log; kills it after
 // timeout_s. Throws std::runtime_error when it cannot be started, times out,

@@ -93,6 +93,11 @@ std::vector<Frame> ReadJsonLines(const std::string& path, const JsonLinesOptions
     if (!line.empty() && line.back() == '\r') line.pop_back();
     if (line.find_first_not_of(" \t") == std::string::npos) continue;
     const std::string where = path + ":" + std::to_string(line_number) + ": ";
+    // The JSON lexer stops at a NUL byte as at the end of the input, so
+    // "{...}\0junk" would pass as "{...}": a line with one is corrupt.
+    if (const size_t nul = line.find('\0'); nul != std::string::npos)
+      throw std::runtime_error(where + "NUL byte at column " + std::to_string(nul + 1) +
+                               " (binary data in a JSON-lines file)");
     json j;
     try {
       j = json::parse(line);

@@ -22,11 +22,17 @@ cv::FileStorage Open(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) Fail(path, "no such file");
   cv::FileStorage fs;
+  bool opened = false;
   try {
-    if (!fs.open(path, cv::FileStorage::READ)) Fail(path, "cannot open as YAML/XML");
+    opened = fs.open(path, cv::FileStorage::READ);
   } catch (const cv::Exception& e) {
     Fail(path, std::string("cannot parse: ") + e.err);
+  } catch (const std::exception& e) {
+    // OpenCV's parser also lets std::length_error out on some malformed
+    // input (found by fuzz_rig_file).
+    Fail(path, std::string("cannot parse: ") + e.what());
   }
+  if (!opened) Fail(path, "cannot open as YAML/XML");
   return fs;
 }
 
@@ -60,6 +66,20 @@ cv::Mat ReadMatrix(const cv::FileNode& n, const std::string& path, const std::st
   cv::Mat m;
   try {
     if (n.isMap()) {
+      // Bound the declared shape before OpenCV allocates it: a few bytes of
+      // "cols: 99999999" would otherwise make cv::read allocate gigabytes
+      // (found by fuzz_rig_file). 64 is far above any rig matrix (3x3, an
+      // 8x8 polynomial, N x 6 range bands).
+      constexpr int kMaxSide = 64;
+      const cv::FileNode rows = n["rows"], cols = n["cols"], data = n["data"];
+      if (!rows.isInt() || !cols.isInt())
+        Fail(path, key + ": opencv-matrix needs integer rows and cols");
+      const int r = static_cast<int>(rows), c = static_cast<int>(cols);
+      if (r < 1 || c < 1 || r > kMaxSide || c > kMaxSide)
+        Fail(path, key + ": rows and cols must be in [1, " + std::to_string(kMaxSide) + "], got " +
+                       std::to_string(r) + "x" + std::to_string(c));
+      if (!data.isSeq() || data.size() != static_cast<size_t>(r) * static_cast<size_t>(c))
+        Fail(path, key + ": data must hold rows x cols = " + std::to_string(r * c) + " numbers");
       n >> m;
     } else if (n.isSeq()) {
       std::vector<double> v;
@@ -136,6 +156,15 @@ std::optional<OpenCvCalibration> ReadCalibration(const cv::FileNode& a, const st
   return c;
 }
 
+// The top level of a rig file must be a mapping: FileNode::operator[] on a
+// sequence or a scalar throws cv::Exception (found by fuzz_rig_file:
+// "%YAML:1.0\n-"), which would reach the user without the file's name.
+cv::FileNode RootMap(const cv::FileStorage& fs, const std::string& path) {
+  const cv::FileNode root = fs.root();
+  if (!root.isMap()) Fail(path, "expected a mapping of keys (image_width: ...) at the top level");
+  return root;
+}
+
 Rig Validated(Rig rig, const std::string& path) {
   if (const std::string e = rig.Check(); !e.empty()) Fail(path, e);
   return rig;
@@ -145,20 +174,25 @@ Rig Validated(Rig rig, const std::string& path) {
 
 Rig ReadRigFile(const std::string& path) {
   cv::FileStorage fs = Open(path);
-  const cv::FileNode root = fs.root();
+  const cv::FileNode root = RootMap(fs, path);
   Rig rig;
-  rig.image_width = ReadInt(root, path, "image_width");
-  rig.image_height = ReadInt(root, path, "image_height");
-  rig.baseline_m = ReadRequiredReal(root, path, "baseline_m");
-  rig.hfov_deg = ReadRequiredReal(root, path, "hfov_deg");
-  rig.vfov_deg = ReadRequiredReal(root, path, "vfov_deg");
-  rig.camera_height_m = ReadOptionalReal(root, path, "camera_height_m");
-  rig.alpha_model = ReadAngleModel(root, path, "alpha_model");
-  rig.beta_model = ReadAngleModel(root, path, "beta_model");
-  rig.calibration = ReadCalibration(root, path, root, path);
-  rig.alpha_poly = ReadPolynomial(root, path, "alpha_poly");
-  rig.beta_poly = ReadPolynomial(root, path, "beta_poly");
-  rig.range_models = ReadRangeModels(root, path);
+  // Any OpenCV error left while reading still names the file.
+  try {
+    rig.image_width = ReadInt(root, path, "image_width");
+    rig.image_height = ReadInt(root, path, "image_height");
+    rig.baseline_m = ReadRequiredReal(root, path, "baseline_m");
+    rig.hfov_deg = ReadRequiredReal(root, path, "hfov_deg");
+    rig.vfov_deg = ReadRequiredReal(root, path, "vfov_deg");
+    rig.camera_height_m = ReadOptionalReal(root, path, "camera_height_m");
+    rig.alpha_model = ReadAngleModel(root, path, "alpha_model");
+    rig.beta_model = ReadAngleModel(root, path, "beta_model");
+    rig.calibration = ReadCalibration(root, path, root, path);
+    rig.alpha_poly = ReadPolynomial(root, path, "alpha_poly");
+    rig.beta_poly = ReadPolynomial(root, path, "beta_poly");
+    rig.range_models = ReadRangeModels(root, path);
+  } catch (const cv::Exception& e) {
+    Fail(path, std::string("cannot read: ") + e.err);
+  }
   return Validated(std::move(rig), path);
 }
 
@@ -166,8 +200,8 @@ Rig ReadOpenCvStereoCalib(const std::string& intrinsics_path, const std::string&
                           int image_width, int image_height) {
   cv::FileStorage intrinsics = Open(intrinsics_path);
   cv::FileStorage extrinsics = Open(extrinsics_path);
-  const cv::FileNode a = intrinsics.root();
-  const cv::FileNode b = extrinsics.root();
+  const cv::FileNode a = RootMap(intrinsics, intrinsics_path);
+  const cv::FileNode b = RootMap(extrinsics, extrinsics_path);
   Rig rig;
   rig.calibration = ReadCalibration(a, intrinsics_path, b, extrinsics_path);
   if (!rig.calibration) Fail(intrinsics_path, "M1: missing");

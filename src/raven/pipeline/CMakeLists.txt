@@ -1,6 +1,7 @@
 # raven_pipeline: the RavenVision pipeline of thesis Figure 3.1, stage by stage.
 raven_add_library(raven_pipeline
   SRCS
+    frame_pipeline.cc
     raven_pipeline.cc
     runner.cc
   PUBLIC_LINK_LIBS

@@ -4,10 +4,13 @@
 // runner, one JSON-lines writer and one annotated video serve both.
 #pragma once
 
+#include <string>
 #include <vector>
 
 #include <opencv2/core.hpp>
 
+#include "raven/core/rig.h"
+#include "raven/core/stereo_geometry.h"
 #include "raven/io/records.h"
 
 namespace raven {
@@ -60,5 +63,24 @@ class FramePipeline {
   // detections' boxes are in its pixels, so annotation draws on it.
   virtual const cv::Mat& matched_right() const = 0;
 };
+
+// Shared by the pipelines' Process(): the input check and the rectification
+// step that every pipeline starts with.
+//
+// Throws std::invalid_argument, prefixed by `who`, unless both images are
+// CV_8UC3 of the rig's size.
+void CheckPipelineInput(const std::string& who, const Rig& rig, const cv::Mat& left,
+                        const cv::Mat& right);
+
+// The pair a pipeline matches: the inputs as they are, or, when the rig has an
+// OpenCV calibration (geometry.NeedsRectification()), their rectified copies
+// in the given buffers (reused frame to frame).
+struct MatchedPair {
+  const cv::Mat* left = nullptr;
+  const cv::Mat* right = nullptr;
+};
+MatchedPair RectifyIfCalibrated(const StereoGeometry& geometry, const cv::Mat& left,
+                                const cv::Mat& right, cv::Mat& left_rectified,
+                                cv::Mat& right_rectified);
 
 }  // namespace raven

@@ -149,45 +149,7 @@ Outcome RunNominal(ObjectRecognizer& recognizer, const std::vector<SignView>& te
   return o;
 }
 
-// ---- gnuplot files (the runner is eval::RunGnuplotScript) ----------------
-
-class TempDir {
- public:
-  explicit TempDir(const fs::path& parent) {
-    static std::atomic<int> counter{0};
-    for (int attempt = 0; attempt < 100; ++attempt) {
-      fs::path candidate = parent / (".raven-recognition-plots." + std::to_string(::getpid()) + "." +
-                                     std::to_string(counter++));
-      std::error_code ec;
-      if (fs::create_directory(candidate, ec)) {
-        path_ = candidate;
-        return;
-      }
-    }
-    throw std::runtime_error(parent.string() + ": cannot create a temporary folder");
-  }
-  TempDir(const TempDir&) = delete;
-  TempDir& operator=(const TempDir&) = delete;
-  ~TempDir() {
-    std::error_code ignored;
-    fs::remove_all(path_, ignored);
-  }
-  const fs::path& path() const { return path_; }
-
- private:
-  fs::path path_;
-};
-
-std::string Quote(const std::string& s) {
-  std::string out = "'";
-  for (char c : s) {
-    if (c == '\'') out += "''";
-    else if (c == '\n' || c == '\r') out += ' ';
-    else out += c;
-  }
-  return out + "'";
-}
-
+// ---- gnuplot files (eval::ScratchDir, eval::GnuplotQuote, eval::RunGnuplotScript) ----
 
 std::string SafeName(const std::string& label) {
   std::string out;
@@ -473,7 +435,7 @@ std::vector<std::string> WriteRecognitionReport(const RecognitionEvalReport& r, 
   std::vector<std::string> written;
   const std::string gnuplot = eval::FindExecutable(plots.gnuplot);
   if (gnuplot.empty() || r.curves.empty()) return written;
-  TempDir temp(out_dir);
+  eval::ScratchDir temp(out_dir, ".raven-recognition-plots");
   std::ostringstream gp;
   gp << "# Written by raven library eval: threshold characteristics (thesis Figures 4.32-4.36).\n"
      << "set terminal pngcairo size 1200,420 noenhanced font 'sans,10'\n"
@@ -486,9 +448,9 @@ std::vector<std::string> WriteRecognitionReport(const RecognitionEvalReport& r, 
       if (c.label == label) mine.push_back(&c);
     if (mine.empty()) continue;
     const std::string png = "thresholds_" + SafeName(label) + ".png";
-    gp << "\nset output " << Quote((temp.path() / png).string()) << "\n"
+    gp << "\nset output " << eval::GnuplotQuote((temp.path() / png).string()) << "\n"
        << "set multiplot layout 1," << mine.size() << " title "
-       << Quote("Threshold characteristics of " + label + " signs (" +
+       << eval::GnuplotQuote("Threshold characteristics of " + label + " signs (" +
                 std::to_string(r.options.images_per_sign * r.options.distances_m.size()) + " of its images, " +
                 "false alarms over all other test images)")
        << "\n";
@@ -505,11 +467,11 @@ std::vector<std::string> WriteRecognitionReport(const RecognitionEvalReport& r, 
       if (!out) throw std::runtime_error(data.string() + ": write failed");
       const std::string xlabel = c->method == "ncc" ? "threshold (1 - NCC)"
                                                     : "threshold scale (1 = as trained by leave-one-out)";
-      gp << "set title " << Quote(c->method) << "\nset xlabel " << Quote(xlabel) << "\n"
+      gp << "set title " << eval::GnuplotQuote(c->method) << "\nset xlabel " << eval::GnuplotQuote(xlabel) << "\n"
          << "set arrow 1 from " << Num(c->chosen, "%.9g") << ", graph 0 to " << Num(c->chosen, "%.9g")
          << ", graph 1 nohead dt 2 lc rgb '#555555'\n"
-         << "plot " << Quote(data.string()) << " using 1:2 with steps lw 2 lc rgb '#D55E00' title 'false alarms', "
-         << Quote(data.string()) << " using 1:3 with steps lw 2 lc rgb '#0072B2' title 'missed detections', "
+         << "plot " << eval::GnuplotQuote(data.string()) << " using 1:2 with steps lw 2 lc rgb '#D55E00' title 'false alarms', "
+         << eval::GnuplotQuote(data.string()) << " using 1:3 with steps lw 2 lc rgb '#0072B2' title 'missed detections', "
          << "NaN with lines dt 2 lc rgb '#555555' title 'chosen (leave-one-out)'\n"
          << "unset arrow 1\n";
     }

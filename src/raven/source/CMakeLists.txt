@@ -6,6 +6,7 @@ raven_add_library(raven_source
   SRCS
     frame_grabber.cc
     image_folder_source.cc
+    image_file.cc
     image_header.cc
     source_internal.cc
     stereo_source.cc

@@ -11,6 +11,7 @@
 
 #include <opencv2/imgcodecs.hpp>
 
+#include "raven/source/image_file.h"
 #include "raven/source/image_header.h"
 #include "raven/source/source_internal.h"
 #include "raven/core/supplementary_gray.h"
@@ -68,27 +69,6 @@ struct SideFile {
   std::vector<uint8_t> bytes;
   ImageHeader header;
 };
-
-// Reads the whole file into bytes. Returns empty or the error.
-std::string ReadFileBytes(const fs::path& path, int64_t max_file_bytes,
-                          std::vector<uint8_t>& bytes) {
-  std::error_code ec;
-  const uintmax_t size = fs::file_size(path, ec);
-  if (ec) return "cannot be read: " + ec.message();
-  if (size > static_cast<uintmax_t>(max_file_bytes))
-    return "file is " + std::to_string(size) + " bytes, over max_file_bytes " +
-           std::to_string(max_file_bytes);
-  bytes.resize(static_cast<size_t>(size));
-  std::FILE* file = std::fopen(path.c_str(), "rb");
-  if (file == nullptr) return "cannot be opened";
-  const size_t got = bytes.empty() ? 0 : std::fread(bytes.data(), 1, bytes.size(), file);
-  const bool read_error = std::ferror(file) != 0;
-  std::fclose(file);
-  if (read_error) return "read error";
-  // The file may have shrunk since file_size(): what was read is the file.
-  bytes.resize(got);
-  return {};
-}
 
 class ImageFolderSource : public StereoSource {
  public:
@@ -186,47 +166,27 @@ class ImageFolderSource : public StereoSource {
     return {};
   }
 
-  // Reads the file and validates its header. Returns empty or the error.
+  // Reads the file and validates its header (image_file.h). Returns empty
+  // or the error.
   std::string CheckFile(const fs::path& path, SideFile& file) const {
-    std::string error = ReadFileBytes(path, options_.max_file_bytes, file.bytes);
+    const ImageFileLimits limits = Limits();
+    std::string error = ReadImageFileBytes(path.string(), limits, file.bytes);
     if (!error.empty()) return error;
-    file.header = ParseImageHeader(file.bytes.data(), file.bytes.size());
-    const ImageHeader& h = file.header;
-    if (!h.error.empty()) return h.error;
-    const std::string format = ToString(h.format);
-    if (h.width > options_.max_image_side || h.height > options_.max_image_side)
-      return format + " header declares " + SizeString(h.width, h.height) +
-             ", over max_image_side " + std::to_string(options_.max_image_side) +
-             " (refused before decoding)";
-    if (h.width * h.height > options_.max_image_pixels)
-      return format + " header declares " + SizeString(h.width, h.height) + " = " +
-             std::to_string(h.width * h.height) + " pixels, over max_image_pixels " +
-             std::to_string(options_.max_image_pixels) + " (refused before decoding)";
-    if (!h.has_end_marker)
-      return h.format == ImageFormat::kPng ? "truncated PNG (no IEND chunk at the end)"
-                                           : "truncated JPEG (no end-of-image marker)";
-    return {};
+    return CheckImageBytes(file.bytes.data(), file.bytes.size(), limits, file.header);
   }
 
   // Decodes a checked file into image (CV_8UC3, buffer reused). Returns
   // empty or the error.
   static std::string Decode(const SideFile& file, cv::Mat& image) {
-    const std::string format = ToString(file.header.format);
-    const cv::Mat encoded(1, static_cast<int>(file.bytes.size()), CV_8UC1,
-                          const_cast<uint8_t*>(file.bytes.data()));
-    try {
-      // Decoding into image reuses its buffer when the size is unchanged.
-      cv::imdecode(encoded, cv::IMREAD_COLOR | cv::IMREAD_IGNORE_ORIENTATION, &image);
-    } catch (const cv::Exception& e) {
-      return "corrupt " + format + " (decoder error: " + e.msg + ")";
-    }
-    if (image.empty()) return "truncated or corrupt " + format + " (decoder failed)";
-    if (image.type() != CV_8UC3)
-      return format + " decoded to unexpected type " + cv::typeToString(image.type());
-    if (image.cols != file.header.width || image.rows != file.header.height)
-      return format + " decoded to " + SizeString(image.size()) + " but its header declares " +
-             SizeString(file.header.width, file.header.height);
-    return {};
+    return DecodeImageBytes(file.bytes.data(), file.bytes.size(), file.header, image);
+  }
+
+  ImageFileLimits Limits() const {
+    ImageFileLimits limits;
+    limits.max_image_side = options_.max_image_side;
+    limits.max_image_pixels = options_.max_image_pixels;
+    limits.max_file_bytes = options_.max_file_bytes;
+    return limits;
   }
 
   fs::path left_dir_, right_dir_;

@@ -65,13 +65,7 @@ StopGoPipeline::StopGoPipeline(const Rig& rig, const StopGoPipelineOptions& opti
 
 void StopGoPipeline::Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result) {
   const Clock::time_point start = Clock::now();
-  if (left.type() != CV_8UC3 || right.type() != CV_8UC3)
-    throw std::invalid_argument("StopGoPipeline: images must be CV_8UC3");
-  if (left.cols != rig_.image_width || left.rows != rig_.image_height || left.size() != right.size())
-    throw std::invalid_argument("StopGoPipeline: images are " + std::to_string(left.cols) + "x" +
-                                std::to_string(left.rows) + ", the rig expects " +
-                                std::to_string(rig_.image_width) + "x" +
-                                std::to_string(rig_.image_height));
+  CheckPipelineInput("StopGoPipeline", rig_, left, right);
   result.detections.clear();
   result.counts = PipelineCounts{};
   StageTimings& t = result.timings;
@@ -79,14 +73,10 @@ void StopGoPipeline::Process(const cv::Mat& left, const cv::Mat& right, Pipeline
   stats_ = StopGoFrameStats{};
 
   Clock::time_point stage = Clock::now();
-  if (geometry_->NeedsRectification()) {
-    geometry_->Rectify(left, right, left_rectified_, right_rectified_);
-    left_used_ = &left_rectified_;
-    right_used_ = &right_rectified_;
-  } else {
-    left_used_ = &left;
-    right_used_ = &right;
-  }
+  const MatchedPair pair =
+      RectifyIfCalibrated(*geometry_, left, right, left_rectified_, right_rectified_);
+  left_used_ = pair.left;
+  right_used_ = pair.right;
   t.rectify_ms = MsSince(stage);
 
   // A.2: both images through the same classifier, then Figure A.2's tables.

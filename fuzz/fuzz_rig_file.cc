@@ -1,0 +1,14 @@
+// libFuzzer entry point: see targets.h (FuzzRigFile).
+#include <cstdio>
+#include <cstdlib>
+
+#include "targets.h"
+
+extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
+  const std::string violation = raven::fuzz::FuzzRigFile(data, size);
+  if (!violation.empty()) {
+    std::fprintf(stderr, "FuzzRigFile: %s\n", violation.c_str());
+    std::abort();
+  }
+  return 0;
+}
