@@ -23,6 +23,7 @@
 #include "raven/dense/pfm.h"
 #include "raven/io/atomic_file.h"
 #include "raven/io/rig_file.h"
+#include "raven/source/image_file.h"
 
 namespace raven::cli {
 namespace {
@@ -69,9 +70,8 @@ CLI::Validator WindowValidator() {
 }
 
 cv::Mat ReadImage(const std::string& path) {
-  cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-  if (image.empty()) throw std::runtime_error(path + ": cannot read image");
-  return image;
+  // The declared size is checked before decoding (image_file.h).
+  return ReadImageFileChecked(path);
 }
 
 int RunDisparity(const DisparityFlags& f) {

@@ -14,6 +14,7 @@
 #include "commands.h"
 #include "raven/recognition/library_file.h"
 #include "raven/recognition/object_recognizer.h"
+#include "raven/source/image_file.h"
 
 namespace raven::cli {
 namespace {
@@ -34,9 +35,9 @@ int RunRecognize(const RecognizeFlags& f) {
   rec::ObjectRecognizer recognizer(rec::ReadLibraryFile(f.library), options);
   rec::Recognition r;
   for (const std::string& path : f.images) {
-    // IMREAD_COLOR: 8-bit BGR whatever the file holds (alpha dropped).
-    const cv::Mat image = cv::imread(path, cv::IMREAD_COLOR);
-    if (image.empty()) throw std::runtime_error(path + ": cannot read the image");
+    // 8-bit BGR whatever the file holds (alpha dropped); the declared size is
+    // checked before decoding (image_file.h).
+    const cv::Mat image = ReadImageFileChecked(path);
     recognizer.Recognize(image, cv::Rect(0, 0, image.cols, image.rows), r);
     nlohmann::json line;
     line["image"] = path;

@@ -1,4 +1,5 @@
 #include "raven/calibration/chessboard_calibration.h"
+#include "raven/source/image_file.h"
 
 #include <algorithm>
 #include <cctype>
@@ -206,8 +207,8 @@ ChessboardResult CalibrateChessboard(const ChessboardImageList& images,
     cv::Mat gray[2];
     for (int k = 0; k < 2; ++k) {
       const std::string& path = k == 0 ? files.left : files.right;
-      gray[k] = cv::imread(path, cv::IMREAD_GRAYSCALE);
-      if (gray[k].empty()) throw std::runtime_error(path + ": cannot read as an image");
+      // The declared size is checked before decoding (image_file.h).
+      cv::cvtColor(ReadImageFileChecked(path), gray[k], cv::COLOR_BGR2GRAY);
       if (size.area() == 0) size = gray[k].size();
       if (gray[k].size() != size)
         throw std::runtime_error(path + ": " + std::to_string(gray[k].cols) + "x" +

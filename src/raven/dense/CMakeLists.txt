@@ -15,7 +15,7 @@ raven_add_library(raven_dense
     sgm.cc
     worker_pool.cc
   PUBLIC_LINK_LIBS
-    raven_core raven_io opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d Threads::Threads
+    raven_core raven_io raven_source opencv_core opencv_imgproc opencv_imgcodecs opencv_calib3d Threads::Threads
 )
 # The kernels' plain loops instead of OpenCV's universal intrinsics
 # (simd_util.h): for machines without 128-bit SIMD, and to run the bit-exact

@@ -8,6 +8,7 @@
 #include <opencv2/imgproc.hpp>
 
 #include "raven/dense/pfm.h"
+#include "raven/source/image_file.h"
 
 namespace raven::dense {
 
@@ -90,10 +91,9 @@ StereoPairWithTruth LoadStereoPairWithTruth(const std::filesystem::path& left, c
                                             const std::filesystem::path& truth, double truth_scale, int downscale) {
   if (downscale != 1 && downscale != 2) throw std::invalid_argument("LoadStereoPairWithTruth: downscale must be 1 or 2");
   StereoPairWithTruth pair;
-  pair.left = cv::imread(left.string(), cv::IMREAD_COLOR);
-  if (pair.left.empty()) throw std::runtime_error(left.string() + ": cannot read image");
-  pair.right = cv::imread(right.string(), cv::IMREAD_COLOR);
-  if (pair.right.empty()) throw std::runtime_error(right.string() + ": cannot read image");
+  // Declared sizes checked before decoding (image_file.h).
+  pair.left = ReadImageFileChecked(left.string());
+  pair.right = ReadImageFileChecked(right.string());
   if (pair.right.size() != pair.left.size())
     throw std::runtime_error(right.string() + ": size differs from " + left.string());
   pair.truth_px = ReadDisparityTruth(truth, truth_scale);

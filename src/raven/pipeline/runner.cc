@@ -320,7 +320,17 @@ RunSummary RunSingleThread(StereoSource& source, FramePipeline& pipeline, const 
       continue;
     }
     // Latency: from both frames being in memory to the objects being known.
-    pipeline.Process(frame.left, frame.right, result);
+    try {
+      pipeline.Process(frame.left, frame.right, result);
+    } catch (const std::exception& e) {
+      // A bad pair inside a run (issue 10) is skipped with a warning; one
+      // that fails before any frame was processed is a configuration error
+      // (a rig that does not fit the images) and ends the run.
+      if (processed == 0) throw;
+      ++skipped;
+      if (warning) warning("frame " + std::to_string(read.index) + " skipped: " + e.what());
+      continue;
+    }
     const double latency_ms = RunOutputs::Ms(Clock::now() - start);
     ++processed;
     if (!outputs.Write(frame, read.index, latency_ms, result, pipeline.matched_right(), start, 0,
@@ -476,7 +486,20 @@ RunSummary RunThreaded(StereoSource& source, FramePipeline& pipeline, const RunO
           free_packets.Push(std::move(p));
           break;
         }
-        pipeline.Process(p->frame.left, p->frame.right, p->result);
+        try {
+          pipeline.Process(p->frame.left, p->frame.right, p->result);
+        } catch (const std::exception& e) {
+          // As in the single-thread loop: skipped with a warning once a frame
+          // has been processed, fatal before.
+          if (processed == 0) throw;
+          {
+            std::lock_guard lock(shared_mutex);
+            ++skipped;
+          }
+          post_warning("frame " + std::to_string(p->index) + " skipped: " + e.what());
+          free_packets.Push(std::move(p));
+          continue;
+        }
         // Latency: from both frames being in memory (captured) to the objects
         // being known, the capture queue's wait included.
         p->latency_ms = RunOutputs::Ms(Clock::now() - p->captured);

@@ -6,6 +6,8 @@
 #include <deque>
 #include <fstream>
 #include <mutex>
+#include <set>
+#include <stdexcept>
 #include <thread>
 
 #include <gtest/gtest.h>
@@ -334,6 +336,57 @@ TEST(PipelinedRuntime, RateLimitPacesReads) {
   RunOptions bad;
   bad.queue_capacity = 0;
   EXPECT_NE(bad.Check().find("queue_capacity"), std::string::npos);
+}
+
+
+// Issue 10: a pair the pipeline cannot process inside a run is a warning and
+// is skipped (counted), in both runtimes; one that fails before any frame was
+// processed ends the run (a rig that does not fit the images).
+class ThrowingPipeline : public EchoPipeline {
+ public:
+  explicit ThrowingPipeline(std::set<int> bad) : bad_(std::move(bad)) {}
+  void Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result) override {
+    if (bad_.count(left.at<cv::Vec3b>(0, 0)[0]) > 0)
+      throw std::invalid_argument("images are 7x7, the rig expects 16x12");
+    EchoPipeline::Process(left, right, result);
+  }
+
+ private:
+  std::set<int> bad_;
+};
+
+TEST(PipelinedRuntime, ABadPairInsideARunIsSkippedWithAWarning) {
+  for (bool pipelined : {false, true}) {
+    ScriptedSource source(OkSteps(5), /*live=*/false);
+    ThrowingPipeline pipeline({2});
+    raven::testing::TempDir tmp;
+    RunOptions options;
+    options.pipelined = pipelined;
+    options.detections_path = tmp / "d.jsonl";
+    std::vector<std::string> warnings;
+    const RunSummary s = RunPipeline(source, pipeline, options, {},
+                                     [&](const std::string& w) { warnings.push_back(w); });
+    EXPECT_EQ(s.frames_processed, 4) << "pipelined " << pipelined;
+    EXPECT_EQ(s.frames_skipped, 1);
+    ASSERT_EQ(warnings.size(), 1u);
+    EXPECT_NE(warnings[0].find("frame 2 skipped: images are 7x7"), std::string::npos) << warnings[0];
+    std::vector<int64_t> frames;
+    for (const auto& l : ReadLines(options.detections_path)) frames.push_back(l["frame"]);
+    EXPECT_EQ(frames, (std::vector<int64_t>{0, 1, 3, 4}));
+  }
+}
+
+TEST(PipelinedRuntime, APairThatFailsBeforeAnyFrameEndsTheRun) {
+  for (bool pipelined : {false, true}) {
+    ScriptedSource source(OkSteps(3), /*live=*/false);
+    ThrowingPipeline pipeline({0});
+    raven::testing::TempDir tmp;
+    RunOptions options;
+    options.pipelined = pipelined;
+    options.detections_path = tmp / "d.jsonl";
+    EXPECT_THROW(RunPipeline(source, pipeline, options), std::invalid_argument)
+        << "pipelined " << pipelined;
+  }
 }
 
 }  // namespace
