@@ -46,6 +46,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bench_drive.h"
 #include "raven/pipeline/raven_pipeline.h"
 #include "raven/sim/scenario.h"
 #include "raven/sim/simulate.h"
@@ -125,54 +126,13 @@ void operator delete[](void* p, std::align_val_t, const std::nothrow_t&) noexcep
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MillisecondsBetween(Clock::time_point t0, Clock::time_point t1) {
-  return std::chrono::duration<double, std::milli>(t1 - t0).count();
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
-  const double upper = values[mid];
-  if (values.size() % 2 == 1) return upper;
-  return 0.5 * (upper + *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid)));
-}
-
-// A simulated drive in memory: the colour pairs the pipeline takes, their
-// grayscale images for StereoBM, and the nominal rig (what rig.yml records
-// and what `raven run` builds the pipeline from).
-struct Drive {
-  std::string name;
-  raven::Rig rig;
-  std::vector<cv::Mat> left, right;            // CV_8UC3, BGR
-  std::vector<cv::Mat> left_gray, right_gray;  // CV_8UC1
-  int stereobm_block_size = 9;                 // odd, pixels
-
-  size_t size() const { return left.size(); }
-};
+using raven::bench::Clock;
+using raven::bench::Drive;
+using raven::bench::Median;
+using raven::bench::MillisecondsBetween;
 
 Drive RenderDrive(const std::string& scenario, int frames, int stereobm_block_size) {
-  raven::sim::SimulationOptions options = raven::sim::ScenarioOptions(scenario);
-  options.frames = frames;  // the drive keeps its start and end distances
-  raven::sim::Simulator sim(options);
-  Drive d;
-  d.name = scenario;
-  d.rig = sim.NominalRig();
-  d.stereobm_block_size = stereobm_block_size;
-  raven::sim::RenderedStereoFrame frame;
-  for (int f = 0; f < sim.frame_count(); ++f) {
-    sim.Render(f, &frame);
-    d.left.push_back(frame.left.clone());
-    d.right.push_back(frame.right.clone());
-    cv::Mat gray;
-    cv::cvtColor(frame.left, gray, cv::COLOR_BGR2GRAY);
-    d.left_gray.push_back(gray.clone());
-    cv::cvtColor(frame.right, gray, cv::COLOR_BGR2GRAY);
-    d.right_gray.push_back(gray.clone());
-  }
-  return d;
+  return raven::bench::RenderDrive(scenario, scenario, 0, 0, frames, stereobm_block_size);
 }
 
 constexpr int kRavenFrames = 60;  // the whole thesis-conditions drive
@@ -187,13 +147,8 @@ const Drive& HdDrive() {
   return drive;
 }
 
-// The disparity range the scene needs, as StereoBM wants it: the largest
-// disparity of the nearest range the pipeline searches (f s / min_range_m,
-// the bound RavenPipeline itself uses), rounded up to a multiple of 16.
 int StereoBmDisparities(const raven::Rig& rig) {
-  const double min_range_m = raven::RavenPipelineOptions{}.min_range_m;
-  const int needed = static_cast<int>(std::ceil(raven::RigFocalLengthPx(rig) * rig.baseline_m / min_range_m));
-  return (needed + 15) / 16 * 16;
+  return raven::bench::StereoBmDisparities(rig, raven::RavenPipelineOptions{}.min_range_m);
 }
 
 cv::Ptr<cv::StereoBM> MakeStereoBm(const Drive& d) {

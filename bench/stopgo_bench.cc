@@ -37,6 +37,7 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "bench_drive.h"
 #include "raven/pipeline/raven_pipeline.h"
 #include "raven/sim/scenario.h"
 #include "raven/sim/simulate.h"
@@ -44,56 +45,11 @@
 
 namespace {
 
-using Clock = std::chrono::steady_clock;
-
-double MillisecondsBetween(Clock::time_point t0, Clock::time_point t1) {
-  return std::chrono::duration<double, std::milli>(t1 - t0).count();
-}
-
-double Median(std::vector<double> values) {
-  if (values.empty()) return 0;
-  const size_t mid = values.size() / 2;
-  std::nth_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid), values.end());
-  const double upper = values[mid];
-  if (values.size() % 2 == 1) return upper;
-  return 0.5 * (upper + *std::max_element(values.begin(), values.begin() + static_cast<std::ptrdiff_t>(mid)));
-}
-
-struct Drive {
-  std::string name;
-  raven::Rig rig;
-  std::vector<cv::Mat> left, right;            // CV_8UC3, BGR
-  std::vector<cv::Mat> left_gray, right_gray;  // CV_8UC1, for StereoBM
-  int stereobm_block_size = 9;
-  size_t size() const { return left.size(); }
-};
-
-Drive RenderDrive(const std::string& name, const std::string& scenario, int width, int height, int frames,
-                  int stereobm_block_size) {
-  raven::sim::SimulationOptions options = raven::sim::ScenarioOptions(scenario);
-  if (width > 0) {
-    options.width = width;
-    options.height = height;
-  }
-  options.frames = frames;  // the drive keeps its start and end distances
-  raven::sim::Simulator sim(options);
-  Drive d;
-  d.name = name;
-  d.rig = sim.NominalRig();
-  d.stereobm_block_size = stereobm_block_size;
-  raven::sim::RenderedStereoFrame frame;
-  for (int f = 0; f < sim.frame_count(); ++f) {
-    sim.Render(f, &frame);
-    d.left.push_back(frame.left.clone());
-    d.right.push_back(frame.right.clone());
-    cv::Mat gray;
-    cv::cvtColor(frame.left, gray, cv::COLOR_BGR2GRAY);
-    d.left_gray.push_back(gray.clone());
-    cv::cvtColor(frame.right, gray, cv::COLOR_BGR2GRAY);
-    d.right_gray.push_back(gray.clone());
-  }
-  return d;
-}
+using raven::bench::Clock;
+using raven::bench::Drive;
+using raven::bench::Median;
+using raven::bench::MillisecondsBetween;
+using raven::bench::RenderDrive;
 
 constexpr int kRavenFrames = 60;  // as pipeline_bench.cc
 constexpr int kIdealFrames = 12;
@@ -113,9 +69,7 @@ const Drive& Drive1280() {
 }
 
 int StereoBmDisparities(const raven::Rig& rig) {
-  const double min_range_m = raven::stopgo::StopGoPipelineOptions{}.min_range_m;
-  const int needed = static_cast<int>(std::ceil(raven::RigFocalLengthPx(rig) * rig.baseline_m / min_range_m));
-  return (needed + 15) / 16 * 16;
+  return raven::bench::StereoBmDisparities(rig, raven::stopgo::StopGoPipelineOptions{}.min_range_m);
 }
 
 // Median ms per frame of a per-frame function: one warm-up pass, then whole
