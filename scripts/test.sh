@@ -26,15 +26,13 @@ ASAN_OPTIONS=detect_leaks=1:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:ha
 echo "== ThreadSanitizer build (the threaded tests)"
 cmake -S . -B build-tsan -DCMAKE_BUILD_TYPE=RelWithDebInfo -DRAVEN_SANITIZE_THREAD=ON \
   -DRAVEN_BUILD_BENCH=OFF >/dev/null
-tsan_targets=(raven_robustness_threads_test)
-tsan_tests='^(WorkerPoolThreads|DenseMatcherThreads)\.'
-if cmake --build build-tsan --target help | grep -q '^\.\.\. raven_live_test$'; then
-  tsan_targets+=(raven_live_test)  # the pipelined runtime, camera faults, recorder (tests/raven/live)
-  tsan_tests='^(WorkerPoolThreads|DenseMatcherThreads|PipelinedRuntime|CameraFaults|SequenceRecorder)\.'
-fi
+# The dense worker pool and matcher threads (tests/raven/robustness) and the
+# pipelined runtime, camera faults and recorder (tests/raven/live).
+tsan_targets=(raven_robustness_threads_test raven_live_test)
+tsan_tests='^(WorkerPoolThreads|DenseMatcherThreads|PipelinedRuntime|CameraFaults|SequenceRecorder)\.'
 cmake --build build-tsan -j"$jobs" --target "${tsan_targets[@]}"
 echo "== ThreadSanitizer tests"
-TSAN_OPTIONS=halt_on_error=1:second_deadlock_stack=1 \
+TSAN_OPTIONS="halt_on_error=1:second_deadlock_stack=1:suppressions=$PWD/scripts/tsan.supp" \
   ctest --test-dir build-tsan --output-on-failure -j"$jobs" -R "$tsan_tests"
 
 echo "== fuzzing (${RAVEN_FUZZ_SECONDS:-20} s per target)"
