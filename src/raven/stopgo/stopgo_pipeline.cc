@@ -23,8 +23,8 @@ std::string StopGoPipelineOptions::Check() const {
     return std::string("features.scheme: must be full or colour (A.2), got ") +
            ContrastSchemeName(features.scheme);
   if (std::string e = features.Check(); !e.empty()) return "features." + e;
-  // A negative bound means "from min_range_m"; check the rest with a
-  // placeholder.
+  // A negative bound means "from min_range_m" (set in the constructor);
+  // check the other fields as if the bound were the minimum.
   CorrespondenceOptions c = correspondence;
   if (c.max_disparity_px < 0) c.max_disparity_px = std::max(c.min_disparity_px, 0);
   if (std::string e = c.Check(); !e.empty()) return "correspondence." + e;

@@ -9,25 +9,13 @@
 
 #include <gtest/gtest.h>
 
+#include "../testing/counting_new.h"
+
 #include "raven/sim/simulate.h"
 #include "raven/stopgo/stopgo_pipeline.h"
 
-namespace {
-std::atomic<long> g_allocations{0};
-std::atomic<bool> g_counting{false};
-}  // namespace
-
-// Replaceable global allocation functions (counting only while enabled).
-void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1, std::memory_order_relaxed);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void* operator new[](std::size_t size) { return ::operator new(size); }
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete[](void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
-void operator delete[](void* p, std::size_t) noexcept { std::free(p); }
+using raven::testing::g_allocations;
+using raven::testing::g_counting;
 
 namespace raven::stopgo {
 namespace {
