@@ -14,6 +14,11 @@ inline std::atomic<bool> g_counting{false};
 }  // namespace raven::testing
 
 // Replaceable global allocation functions (counting only while enabled).
+// GCC, once it inlines these, takes the free() of memory that this
+// operator new got from malloc() for a mismatched deallocation.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(std::size_t size) {
   if (raven::testing::g_counting.load(std::memory_order_relaxed))
     raven::testing::g_allocations.fetch_add(1, std::memory_order_relaxed);
