@@ -9,24 +9,12 @@
 #include <functional>
 #include <new>
 
+#include "../testing/counting_new.h"
 #include "raven/cluster/histogram_zoom.h"
 #include "synthetic_scene.h"
 
-namespace {
-
-std::atomic<bool> g_counting{false};
-std::atomic<long> g_allocations{0};
-
-}  // namespace
-
-// Replacements for the whole test binary; they count only while asked to.
-void* operator new(std::size_t size) {
-  if (g_counting.load(std::memory_order_relaxed)) g_allocations.fetch_add(1);
-  if (void* p = std::malloc(size == 0 ? 1 : size)) return p;
-  throw std::bad_alloc();
-}
-void operator delete(void* p) noexcept { std::free(p); }
-void operator delete(void* p, std::size_t) noexcept { std::free(p); }
+using raven::testing::g_allocations;
+using raven::testing::g_counting;
 
 namespace raven {
 namespace {

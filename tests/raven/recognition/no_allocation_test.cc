@@ -34,6 +34,11 @@ void* AllocateAligned(std::size_t size, std::align_val_t align) {
 }
 }  // namespace
 
+// GCC, once it inlines these, takes the free() of memory that this
+// operator new got from malloc() for a mismatched deallocation.
+#if defined(__GNUC__) && !defined(__clang__)
+#pragma GCC diagnostic ignored "-Wmismatched-new-delete"
+#endif
 void* operator new(std::size_t size) {
   if (void* p = Allocate(size)) return p;
   throw std::bad_alloc();
