@@ -7,13 +7,13 @@
 #include <iostream>
 #include <memory>
 #include <optional>
-#include <regex>
 #include <sstream>
 #include <string>
 
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "size_text.h"
 #include "raven/calibration/calibration_report.h"
 #include "raven/calibration/chessboard_calibration.h"
 #include "raven/calibration/crosshair_calibration.h"
@@ -71,10 +71,9 @@ DistortionModel ParseDistortion(const std::string& name) {
 }
 
 std::optional<cv::Size> ParseBoard(const std::string& text) {
-  static const std::regex pattern(R"((\d{1,2})[xX](\d{1,2}))");
-  std::smatch m;
-  if (!std::regex_match(text, m, pattern)) return std::nullopt;
-  return cv::Size(std::stoi(m[1]), std::stoi(m[2]));
+  const std::optional<std::pair<int, int>> wh = ParseWxH(text, 2);
+  if (!wh) return std::nullopt;
+  return cv::Size(wh->first, wh->second);
 }
 
 nlohmann::json ErrorsJson(const RelativeErrors& e) { return {{"x", e.x}, {"y", e.y}, {"z", e.z}}; }

@@ -17,6 +17,7 @@
 #include <opencv2/imgcodecs.hpp>
 
 #include "commands.h"
+#include "size_text.h"
 #include "raven/dense/dense_matcher.h"
 #include "raven/dense/dense_metrics.h"
 #include "raven/dense/dense_outputs.h"
@@ -45,25 +46,16 @@ struct DisparityFlags {
 };
 
 // "WxH" with odd sides; the validator already checked the form.
-std::pair<int, int> ParseWindow(const std::string& s) {
-  const size_t x = s.find('x');
-  return {std::stoi(s.substr(0, x)), std::stoi(s.substr(x + 1))};
-}
+std::pair<int, int> ParseWindow(const std::string& s) { return *ParseWxH(s); }
 
 CLI::Validator WindowValidator() {
   return CLI::Validator(
       [](std::string& s) -> std::string {
-        const size_t x = s.find('x');
-        try {
-          if (x == std::string::npos) throw std::invalid_argument("no x");
-          size_t used_w = 0, used_h = 0;
-          const int w = std::stoi(s.substr(0, x), &used_w), h = std::stoi(s.substr(x + 1), &used_h);
-          if (used_w != x || used_h != s.size() - x - 1) throw std::invalid_argument("junk");
-          if (w < 1 || h < 1 || w % 2 == 0 || h % 2 == 0 || w * h < 2 || w * h > 65)
-            return "census window must be WxH with odd sides and 2..65 pixels (64-bit codes), got " + s;
-        } catch (const std::exception&) {
-          return "census window must look like 9x7, got '" + s + "'";
-        }
+        const std::optional<std::pair<int, int>> wh = ParseWxH(s);
+        if (!wh) return "census window must look like 9x7, got '" + s + "'";
+        const auto [w, h] = *wh;
+        if (w < 1 || h < 1 || w % 2 == 0 || h % 2 == 0 || w * h < 2 || w * h > 65)
+          return "census window must be WxH with odd sides and 2..65 pixels (64-bit codes), got " + s;
         return {};
       },
       "WxH");
