@@ -5,7 +5,7 @@
 // recommendation (3.3). Goal (issue 8): >= 1.6x on two cores at 640x480,
 // display included.
 //
-// Input: the `raven` drive simulated at 640x480 (24 frames), written once as
+// Input: the `raven` drive simulated at 640x480 (kFrames frames), written once as
 // a sequence folder in a temporary directory outside the timed loop, so that
 // capture is what it is in `raven --sequence`: PNG decoding of both images
 // plus the supplementary grayscale images. Each iteration replays the whole
@@ -15,17 +15,24 @@
 // window, without handing the image to the X server, which the benchmark
 // machine may not have). Warm-up: one untimed run of each.
 //
-// Counters: fps (frames per second of wall time), latency_ms (CONTRACT
+// Counters: fps, the steady-state throughput: frames per second between the
+// output (line written and HUD drawn) of frame kSteadyTrim and that of frame
+// N - 1 - kSteadyTrim, from per-frame timestamps taken when the display
+// stage finishes, so that thread start, pipeline fill and drain and the
+// opening and closing of files are left out; wall_fps, frames over the
+// whole RunPipeline call (all of those included); latency_ms (CONTRACT
 // latency: pair in memory -> objects known, queue wait included),
-// end_to_end_ms (pair in memory -> displayed), and in BM_LiveSpeedup the
-// ratio pipelined fps / single-thread fps measured back to back in the same
-// process.
+// end_to_end_ms (pair in memory -> displayed), both means over all frames;
+// and in BM_LiveSpeedup the ratio pipelined fps / single-thread fps
+// measured back to back in the same process (speedup: steady state;
+// wall_speedup: whole runs).
 #include <algorithm>
 #include <chrono>
 #include <filesystem>
 #include <memory>
 #include <random>
 #include <string>
+#include <vector>
 
 #include <benchmark/benchmark.h>
 
@@ -40,6 +47,14 @@
 namespace {
 
 namespace fs = std::filesystem;
+
+// 60 frames, the length of the drive `raven demo` runs: with kSteadyTrim
+// frames left out at each end, 55 frame intervals are timed per run, so
+// one frame twice as slow as the others moves fps by under 2 %.
+constexpr int kFrames = 60;
+// Frames left out at each end of the steady-state window: the pipelined
+// runtime needs two frames to fill its three stages and two to drain them.
+constexpr int kSteadyTrim = 2;
 
 struct LiveInput {
   fs::path dir;
@@ -57,7 +72,7 @@ const LiveInput& Input() {
     raven::sim::SimulationOptions options = raven::sim::ScenarioOptions("raven");
     options.width = 640;
     options.height = 480;
-    options.frames = 24;
+    options.frames = kFrames;
     options.aa = 1;  // rendering speed only; the pipeline sees ordinary images
     raven::sim::Simulate(options, in->dir.string());
     in->rig = raven::ReadRigFile((in->dir / "rig.yml").string());
@@ -67,7 +82,9 @@ const LiveInput& Input() {
 }
 
 struct RunFigures {
-  double fps = 0, latency_ms = 0, end_to_end_ms = 0;
+  double fps = 0;       // steady state (see the top of the file)
+  double wall_fps = 0;  // whole run
+  double latency_ms = 0, end_to_end_ms = 0;
   double process_ms = 0, output_ms = 0;  // per frame: pipeline, and line + display
   int64_t frames = 0;
 };
@@ -100,6 +117,8 @@ RunFigures RunOnce(bool pipelined) {
   run.pipelined = pipelined;
   run.detections_path = (in.dir / (pipelined ? "p.jsonl" : "s.jsonl")).string();
   double display_ms = 0;
+  std::vector<std::chrono::steady_clock::time_point> output_done;  // per frame
+  output_done.reserve(kFrames);
   raven::RunObserver observer = [&](const raven::RunFrameView& v) {
     const auto start = std::chrono::steady_clock::now();
     raven::live::DisplayInput d;
@@ -111,17 +130,32 @@ RunFigures RunOnce(bool pipelined) {
     d.status.latency_ms = v.latency_ms;
     d.status.timings = v.result.timings;
     const bool go_on = display.Show(d);
-    display_ms += std::chrono::duration<double, std::milli>(std::chrono::steady_clock::now() - start).count();
+    const auto done = std::chrono::steady_clock::now();
+    display_ms += std::chrono::duration<double, std::milli>(done - start).count();
+    output_done.push_back(done);
     return go_on;
   };
   const raven::RunSummary s = raven::RunPipeline(*source, pipeline, run, {}, {}, observer);
   const double n = static_cast<double>(std::max<int64_t>(1, s.frames_processed));
-  return {s.fps, s.latency_ms_mean, s.end_to_end_ms_mean, s.stage_ms_mean.total_ms, display_ms / n,
-          s.frames_processed};
+  RunFigures f;
+  f.wall_fps = s.fps;
+  f.latency_ms = s.latency_ms_mean;
+  f.end_to_end_ms = s.end_to_end_ms_mean;
+  f.process_ms = s.stage_ms_mean.total_ms;
+  f.output_ms = display_ms / n;
+  f.frames = s.frames_processed;
+  const size_t first = kSteadyTrim;
+  if (output_done.size() >= first + kSteadyTrim + 2) {
+    const size_t last = output_done.size() - 1 - kSteadyTrim;
+    const double seconds = std::chrono::duration<double>(output_done[last] - output_done[first]).count();
+    if (seconds > 0) f.fps = static_cast<double>(last - first) / seconds;
+  }
+  return f;
 }
 
 void Report(benchmark::State& state, const RunFigures& f) {
   state.counters["fps"] = f.fps;
+  state.counters["wall_fps"] = f.wall_fps;
   state.counters["latency_ms"] = f.latency_ms;
   state.counters["end_to_end_ms"] = f.end_to_end_ms;
   state.counters["frames"] = static_cast<double>(f.frames);
@@ -150,21 +184,29 @@ BENCHMARK(BM_LivePipelined640x480)->Unit(benchmark::kMillisecond)->Iterations(3)
 void BM_LiveSpeedup640x480(benchmark::State& state) {
   RunOnce(false);
   RunOnce(true);
-  double single_fps = 0, pipelined_fps = 0, single_e2e = 0, pipelined_e2e = 0;
+  double single_fps = 0, pipelined_fps = 0, single_wall = 0, pipelined_wall = 0;
+  double single_e2e = 0, pipelined_e2e = 0, single_latency = 0, pipelined_latency = 0;
   int n = 0;
   for (auto _ : state) {
     const RunFigures s = RunOnce(false), p = RunOnce(true);
     single_fps += s.fps;
     pipelined_fps += p.fps;
+    single_wall += s.wall_fps;
+    pipelined_wall += p.wall_fps;
     single_e2e += s.end_to_end_ms;
     pipelined_e2e += p.end_to_end_ms;
+    single_latency += s.latency_ms;
+    pipelined_latency += p.latency_ms;
     ++n;
   }
   state.counters["single_fps"] = single_fps / n;
   state.counters["pipelined_fps"] = pipelined_fps / n;
   state.counters["single_end_to_end_ms"] = single_e2e / n;
   state.counters["pipelined_end_to_end_ms"] = pipelined_e2e / n;
+  state.counters["single_latency_ms"] = single_latency / n;
+  state.counters["pipelined_latency_ms"] = pipelined_latency / n;
   state.counters["speedup"] = pipelined_fps / single_fps;
+  state.counters["wall_speedup"] = pipelined_wall / single_wall;
   // The stages' costs measured alone, and the speedup a three-stage
   // pipeline could reach at best with a core per stage: the sum of the
   // stages over the slowest one (the issue's 1.6x needs no stage above

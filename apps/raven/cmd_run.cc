@@ -40,7 +40,10 @@ struct RunFlags {
   std::string library;  // --library: object library labelling each detection (thesis 3.8)
   int64_t max_frames = -1;
   bool timings = false, quiet = false;
-  std::string scheme = "blurred-half";
+  std::string scheme = ContrastSchemeName(RavenPipelineOptions{}.features.scheme);
+  double colour_likeness = RavenPipelineOptions{}.features.colour_likeness_threshold;
+  std::string fit_windows = RavenPipelineOptions{}.fit_windows ? "on" : "off";
+  double fit_tolerance = RavenPipelineOptions{}.window_fit.tolerance;
   std::string merge = "none";
   std::string subpixel = "interpolated";
   bool fuse = false;
@@ -81,6 +84,25 @@ SubpixelFit ParseSubpixel(const std::string& s) {
   if (s == "parabola") return SubpixelFit::kParabola;
   if (s == "equiangular") return SubpixelFit::kEquiangular;
   return SubpixelFit::kInterpolated;
+}
+
+// The camera-fault paragraph of the help, from the defaults it describes.
+std::string CameraFaultHelp() {
+  const SourceOptions source;
+  const RunOptions run;
+  char text[900];
+  std::snprintf(
+      text, sizeof text,
+      "Camera faults (cam:N): a camera that stalls or disconnects is reported on stderr within "
+      "%.1f s (\"no pair from ...\").\nA failed or late grab is retried (thesis 3.3, up to %d "
+      "times per pair); after %d failed grabs in a row the camera is\ntaken as disconnected: "
+      "released and opened again (same index, size and frame rate), at once and then after\n"
+      "%d ms, doubling up to %d ms between attempts, reported as \"cam:N lost, reopening "
+      "(attempt K)\" and \"cam:N back\".\nThe run ends cleanly (outputs closed and valid, "
+      "\"source ended early: ...\" on stderr) when no pair arrives for %.0f s.",
+      run.stall_report_ms / 1000.0, source.max_grab_retries, source.reopen_after_failed_grabs,
+      source.reopen_backoff_ms, source.reopen_backoff_max_ms, run.stall_end_ms / 1000.0);
+  return text;
 }
 
 }  // namespace
@@ -153,8 +175,22 @@ Command AddRunCommand(CLI::App& root) {
   // Pipeline choices (each thesis scheme selectable, defaults chosen by measurement).
   app->add_option("--features", flags->scheme,
                   "Contrast feature scheme (Figure 4.2): full | colour | half | blurred-half "
-                  "(default blurred-half, the thesis's choice)")
+                  "(default colour: on the raven drives confidence 0.93 against 0.86 with the "
+                  "thesis's blurred-half)")
       ->check(CLI::IsMember({"full", "colour", "color", "half", "blurred-half"}));
+  app->add_option("--colour-likeness", flags->colour_likeness,
+                  "Colour likeness threshold of the colour scheme (A.2), eq. 3-1 distance "
+                  "(default 30)")
+      ->check(CLI::Range(1.0, 442.0));
+  app->add_option("--fit-windows", flags->fit_windows,
+                  "Fit each zoom window to the colour region it lies on before correspondence "
+                  "(beyond the thesis; default on: confidence 0.86 against 0.82 without, width "
+                  "error 23 % against 37 %, on the raven drives)")
+      ->check(CLI::IsMember({"on", "off"}));
+  app->add_option("--fit-tolerance", flags->fit_tolerance,
+                  "--fit-windows: largest colour distance (eq. 3-1) from the object's colour "
+                  "(default 34)")
+      ->check(CLI::Range(1.0, 442.0));
   app->add_option("--merge", flags->merge,
                   "Overlapping zoom windows: union (3.5) | keep-largest (4.5.1) | none (default: on the raven drive confidence 0.05 union, 0.17 keep-largest, 0.32 none)")
       ->check(CLI::IsMember({"union", "keep-largest", "none"}));
@@ -222,8 +258,10 @@ Command AddRunCommand(CLI::App& root) {
   app->add_flag("--dense", flags->dense,
                 "With --show: a live dense depth view beside the HUD (census + semi-global "
                 "matching, raven/dense; left-reference, near red, far blue, colours fixed to the "
-                "disparity range 0 .. f s / --min-range-m). Computed from the raw pair: with an "
-                "OpenCV calibration in the rig the rows are not rectified for it");
+                "disparity range 0 .. f s / --min-range-m). Computed from the pair the pipeline "
+                "matched, as the boxes are: rectified with an OpenCV calibration in the rig, and "
+                "with the registration correction when --preprocess warps the left image "
+                "(--registration-apply warp; on-read corrects coordinates only)");
   app->add_option("--show-snapshot", flags->show_snapshot,
                   "With --show: write the last image the window showed to this PNG when the run "
                   "ends (for scripts and tests)")
@@ -250,9 +288,8 @@ Command AddRunCommand(CLI::App& root) {
               "line, close the\ndetections file and finalise the video and recording, then exit "
               "130 (SIGINT) or 143 (SIGTERM); q in the --show window ends the run the same way with exit 0.\nEvery detections line is flushed as written, so "
               "a killed run (SIGKILL) loses only the frames not yet written:\nthe frame in flight (--runtime "
-              "single), or also the few waiting in the queues (pipelined, at most 4).\nCamera faults: "
-              "a camera that stalls or disconnects is reported on stderr within 0.5 s; grabs are "
-              "\nretried (3.3) and the run ends cleanly when no pair arrives for 5 s.");
+              "single), or also the few waiting in the queues (pipelined, at most 4).\n" +
+              CameraFaultHelp());
 
   c.run = [=]() -> int {
     const RunFlags& f = *flags;
@@ -290,6 +327,9 @@ Command AddRunCommand(CLI::App& root) {
     options.correspondence.max_error = f.max_error;
     options.correspondence.max_uniqueness_ratio = f.max_uniqueness;
     options.features.contrast_threshold = f.features_threshold;
+    options.features.colour_likeness_threshold = f.colour_likeness;
+    options.fit_windows = f.fit_windows == "on";
+    options.window_fit.tolerance = f.fit_tolerance;
     if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);
@@ -378,6 +418,7 @@ Command AddRunCommand(CLI::App& root) {
       depth = std::make_unique<dense::DenseDepthView>(dense_options,
                                                       dense::ColouriseForRange(dense_options));
     }
+    run.observe_matched_left = depth != nullptr;
     RunObserver observer;
     if (display || recorder) {
       const std::string described = source->Describe();
@@ -400,7 +441,11 @@ Command AddRunCommand(CLI::App& root) {
         in.status.recording = recorder != nullptr;
         in.status.source = described;
         if (depth) {
-          in.side_view = &depth->Update(v.frame.left, v.frame.right);
+          // The pair the boxes come from (rectified, registration-corrected),
+          // so that the dense rows line up as the sparse matcher's do.
+          const bool matched = !v.matched_left.empty() && !v.matched_right.empty();
+          in.side_view = &depth->Update(matched ? v.matched_left : v.frame.left,
+                                        matched ? v.matched_right : v.frame.right);
           in.side_view_title = "dense depth (left ref.)";
         }
         return display->Show(in);

@@ -7,6 +7,7 @@ raven_add_library(raven_cluster
   SRCS
     feature_integral.cc
     window_merge.cc
+    window_fit.cc
     histogram_zoom.cc
   PUBLIC_LINK_LIBS
     opencv_core

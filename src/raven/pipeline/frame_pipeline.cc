@@ -4,6 +4,11 @@
 
 namespace raven {
 
+const cv::Mat& FramePipeline::matched_left() const {
+  static const cv::Mat kNone;
+  return kNone;
+}
+
 void CheckPipelineInput(const std::string& who, const Rig& rig, const cv::Mat& left,
                         const cv::Mat& right) {
   if (left.type() != CV_8UC3 || right.type() != CV_8UC3)

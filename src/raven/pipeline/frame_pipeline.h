@@ -62,6 +62,14 @@ class FramePipeline {
   // The right image the last Process() matched in (rectified or the input):
   // detections' boxes are in its pixels, so annotation draws on it.
   virtual const cv::Mat& matched_right() const = 0;
+  // The left image the last Process() matched matched_right() against: the
+  // rectified input with an OpenCV calibration, warped by the registration
+  // correction when preprocessing applies it by warping (3.4; with
+  // RegistrationApply::kOnRead the correction lives in the coordinates and
+  // this image is not corrected). What a second matcher of the same pair
+  // (the dense depth view) should read. Default: an empty image, for a
+  // pipeline that keeps none.
+  virtual const cv::Mat& matched_left() const;
 };
 
 // Shared by the pipelines' Process(): the input check and the rectification

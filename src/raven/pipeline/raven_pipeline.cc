@@ -22,6 +22,7 @@ std::string RavenPipelineOptions::Check() const {
   if (std::string e = features.Check(); !e.empty()) return "features." + e;
   if (!zoom_for_width)
     if (std::string e = zoom.Check(); !e.empty()) return "zoom." + e;
+  if (std::string e = window_fit.Check(); !e.empty()) return "window_fit." + e;
   if (std::string e = correspondence.Check(); !e.empty()) return "correspondence." + e;
   if (!(min_range_m > 0)) return "min_range_m: must be > 0";
   if (!(duplicate_iou >= 0 && duplicate_iou <= 1)) return "duplicate_iou: must be in [0, 1]";
@@ -57,6 +58,10 @@ RavenPipeline::RavenPipeline(const Rig& rig, const RavenPipelineOptions& options
     scaled.keep_trace = options_.zoom.keep_trace;
     options_.zoom = scaled;
   }
+  // The fit's edge test is the zoom's (3.5), at the zoom's scale.
+  options_.window_fit.edge_band_px = options_.zoom.edge_band_px;
+  options_.window_fit.min_edge_density = options_.zoom.min_edge_density;
+  options_.window_fit.min_each_edge_density = options_.zoom.min_each_edge_density;
   if (options_.fuse_for_width) options_.fuse = FuseOptions::ForImageWidth(rig.image_width);
   // Disparity search bound from the nearest range of interest.
   const double max_disparity = RigFocalLengthPx(rig) * rig.baseline_m / options_.min_range_m;
@@ -128,6 +133,11 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
 
   stage = Clock::now();
   HistogramZoom(features_, right_used_->size(), options_.zoom, zoom_workspace_, zoom_);
+  zoom_rects_.clear();
+  for (const ZoomWindow& w : zoom_.windows) zoom_rects_.push_back(w.rect);
+  if (options_.fit_windows)
+    FitWindowsToColourRegions(*right_used_, zoom_rects_, options_.window_fit, fits_, fit_workspace_,
+                              options_.fit_edge_test ? &zoom_workspace_.integral : nullptr);
   window_rects_.clear();
   if (options_.duplicate_iou > 0) {
     // The thesis grid and the offset grid often zoom onto the same object:
@@ -143,7 +153,7 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       return fa != fb ? fa > fb : a < b;
     });
     for (int i : order_) {
-      const cv::Rect& r = zoom_.windows[i].rect;
+      const cv::Rect& r = zoom_rects_[i];
       bool duplicate = false;
       for (const cv::Rect& kept : window_rects_) {
         const double inter = (r & kept).area();
@@ -159,7 +169,7 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       }
     }
   } else {
-    for (const ZoomWindow& w : zoom_.windows) window_rects_.push_back(w.rect);
+    window_rects_ = zoom_rects_;
   }
   result.counts.windows = static_cast<int>(window_rects_.size());
   t.zoom_ms = MsSince(stage);

@@ -18,6 +18,7 @@
 #include <opencv2/core.hpp>
 
 #include "raven/cluster/histogram_zoom.h"
+#include "raven/cluster/window_fit.h"
 #include "raven/cluster/window_merge.h"
 #include "raven/core/rig.h"
 #include "raven/core/stereo_geometry.h"
@@ -51,7 +52,21 @@ struct RavenPipelineOptions {
   // this many pixels (|shift| + |tan roll| (W-1)/2): the cost of applying
   // buys nothing below the estimate's own precision (~0.05 px).
   double auto_min_correction_px = 0.1;
-  ContrastOptions features;          // scheme (d), the thesis's choice
+  // Contrast features: scheme (b), the colour contrast classifier (A.2),
+  // with colour likeness 30, rather than the thesis's (d) - chosen on three
+  // `raven` drives (seeds 1-3, 160x120, with window fitting; confidence
+  // over normalized distance 5-40, phantoms per frame): (d) 0.863, 1.8;
+  // (b) likeness 24: 0.926, 3.1; (b) 30: 0.931, 2.6; (b) 36: 0.913, 2.2.
+  // The far signs whose red or yellow differs from the facade or tree
+  // behind them in hue more than in brightness give the gray-level schemes
+  // few contrast points, the colour classifier a full outline. On the `hd`
+  // drive (normalized distance 3-60) 0.92 with (d), 0.94 with (b) 30.
+  ContrastOptions features = [] {
+    ContrastOptions o;
+    o.scheme = ContrastScheme::kColourContrast;
+    o.colour_likeness_threshold = 30.0;
+    return o;
+  }();
   // Overlapping windows are kept apart by default (OverlapMerge::kNone):
   // measured on the `raven` drive, confidence of detection 0.05 with the
   // thesis's union, 0.17 keeping the largest (4.5.1), 0.32 with none.
@@ -70,6 +85,13 @@ struct RavenPipelineOptions {
   // 0.52 with 4 (more phantoms): targets at 160x120 are 3-20 px wide, and a
   // bin much larger than a target pulls its window onto the clutter around it.
   double zoom_bin_fraction = 6.0 / 160.0;
+  // Fit each zoom window to the colour region it lies on (window_fit.h)
+  // before duplicates are dropped and the bands corresponded.
+  bool fit_windows = true;
+  // Check fitted windows with the zoom's edge-density test (window_fit.h
+  // step 6; its densities are set from `zoom`).
+  bool fit_edge_test = true;
+  WindowFitOptions window_fit;
   // Windows that overlap a window with more features by at least this
   // intersection over union are dropped before correspondence (0: keep all).
   double duplicate_iou = 0.7;
@@ -101,10 +123,12 @@ class RavenPipeline final : public FramePipeline {
 
   // The images the pipeline matched (rectified or the inputs) and the
   // intermediate results of the last Process(), for annotation.
-  const cv::Mat& matched_left() const { return *left_used_; }
+  const cv::Mat& matched_left() const override { return *left_used_; }
   const cv::Mat& matched_right() const override { return *right_used_; }
   const FeatureSet& features() const { return features_; }
   const HistogramZoomResult& zoom() const { return zoom_; }
+  // The last frame's feature counts (summed-area table), for annotation and diagnosis.
+  const FeatureIntegral& zoom_integral() const { return zoom_workspace_.integral; }
   const StereoGeometry& geometry() const { return *geometry_; }
   const RavenPipelineOptions& options() const { return options_; }
   // The registration state after the last Process() (empty when off).
@@ -125,6 +149,9 @@ class RavenPipeline final : public FramePipeline {
   ContrastWorkspace contrast_workspace_;
   HistogramZoomWorkspace zoom_workspace_;
   HistogramZoomResult zoom_;
+  std::vector<cv::Rect> zoom_rects_;  // the zoom's windows, fitted when fit_windows
+  std::vector<WindowFit> fits_;
+  WindowFitWorkspace fit_workspace_;
   std::vector<cv::Rect> window_rects_;
   std::vector<int> order_;
   std::vector<WindowCorrespondence> correspondences_;

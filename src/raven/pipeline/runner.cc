@@ -150,7 +150,8 @@ class RunOutputs {
   // Writes one processed frame; returns the observer's verdict (true: go on).
   bool Write(const StereoFrame& frame, int64_t index, double latency_ms,
              const PipelineFrameResult& result, const cv::Mat& matched_right,
-             Clock::time_point captured, int64_t frames_dropped, bool pipelined) {
+             const cv::Mat& matched_left, Clock::time_point captured, int64_t frames_dropped,
+             bool pipelined) {
     latencies_.push_back(latency_ms);
     DetectionFrame out;
     out.frame = index;
@@ -194,6 +195,7 @@ class RunOutputs {
       const RunFrameView view{frame,
                               result,
                               matched_right,
+                              matched_left,
                               latency_ms,
                               Ms(Clock::now() - captured),
                               summary_.frames_processed,
@@ -279,11 +281,23 @@ bool StopRequested(const RunOptions& options) {
   return options.stop != nullptr && options.stop->load(std::memory_order_relaxed);
 }
 
-std::string StallMessage(const std::string& source, double ms) {
-  char buf[64];
+std::string Seconds(double ms) {
+  char buf[48];
   std::snprintf(buf, sizeof buf, "%.1f s", ms / 1000.0);
-  return "no pair from " + source + " for " + buf +
+  return buf;
+}
+
+std::string StallMessage(const std::string& source, double ms) {
+  return "no pair from " + source + " for " + Seconds(ms) +
          " (camera stalled or disconnected?); still trying";
+}
+
+std::string StallEndReason(const std::string& source, double ms) {
+  return "no pair from " + source + " for " + Seconds(ms) + ": source lost";
+}
+
+std::string ResumedMessage(const std::string& source, double ms) {
+  return "pairs from " + source + " resumed after " + Seconds(ms);
 }
 
 RunSummary RunSingleThread(StereoSource& source, FramePipeline& pipeline, const RunOptions& options,
@@ -298,6 +312,15 @@ RunSummary RunSingleThread(StereoSource& source, FramePipeline& pipeline, const 
   bool interrupted = false, observer_stop = false;
   std::string end_reason;
   const std::optional<int64_t> total = source.FrameCount();
+  const cv::Mat no_image;  // RunFrameView::matched_left when not asked for
+  const bool live = source.IsLive();
+  // Stalls as in the pipelined runtime: the time spent in Read() since the
+  // last good pair (a source that skips pair after pair, as a camera being
+  // reopened does, is as stalled as one whose Read() blocks; processing and
+  // pacing do not count), reported once until pairs resume; stall_end_ms
+  // ends the run of a live source. Seen after each Read() returns.
+  double waited_ms = 0;  // in Read() since the last good pair
+  bool stall_reported = false;
   while (options.max_frames < 0 || processed < options.max_frames) {
     if (StopRequested(options)) {
       interrupted = true;
@@ -307,9 +330,9 @@ RunSummary RunSingleThread(StereoSource& source, FramePipeline& pipeline, const 
     const Clock::time_point read_start = Clock::now();
     const ReadResult read = source.Read(frame);
     const Clock::time_point start = Clock::now();
-    if (warning && options.stall_report_ms > 0 &&
-        RunOutputs::Ms(start - read_start) >= options.stall_report_ms)
-      warning(StallMessage(source.Describe(), RunOutputs::Ms(start - read_start)));
+    waited_ms += RunOutputs::Ms(start - read_start);
+    if (warning)
+      for (const std::string& notice : source.TakeNotices()) warning(notice);
     if (read.status == ReadStatus::kEnd) {
       end_reason = read.reason;
       break;
@@ -317,8 +340,25 @@ RunSummary RunSingleThread(StereoSource& source, FramePipeline& pipeline, const 
     if (read.status == ReadStatus::kSkipped) {
       ++skipped;
       if (warning) warning("frame " + std::to_string(read.index) + " skipped: " + read.reason);
+    }
+    if (read.status != ReadStatus::kOk) {
+      if (!stall_reported && options.stall_report_ms > 0 && waited_ms >= options.stall_report_ms) {
+        stall_reported = true;
+        if (warning) warning(StallMessage(source.Describe(), waited_ms));
+      }
+      if (live && options.stall_end_ms > 0 && waited_ms >= options.stall_end_ms) {
+        end_reason = StallEndReason(source.Describe(), waited_ms);
+        break;
+      }
       continue;
     }
+    if (!stall_reported && options.stall_report_ms > 0 && waited_ms >= options.stall_report_ms &&
+        warning)
+      // One Read() that blocked this long before it delivered: a stall too.
+      warning(StallMessage(source.Describe(), waited_ms));
+    if (stall_reported && warning) warning(ResumedMessage(source.Describe(), waited_ms));
+    stall_reported = false;
+    waited_ms = 0;
     // Latency: from both frames being in memory to the objects being known.
     try {
       pipeline.Process(frame.left, frame.right, result);
@@ -333,7 +373,8 @@ RunSummary RunSingleThread(StereoSource& source, FramePipeline& pipeline, const 
     }
     const double latency_ms = RunOutputs::Ms(Clock::now() - start);
     ++processed;
-    if (!outputs.Write(frame, read.index, latency_ms, result, pipeline.matched_right(), start, 0,
+    if (!outputs.Write(frame, read.index, latency_ms, result, pipeline.matched_right(),
+                       options.observe_matched_left ? pipeline.matched_left() : no_image, start, 0,
                        false)) {
       observer_stop = true;
       if (progress) progress(processed, total);
@@ -360,6 +401,7 @@ struct Packet {
   Clock::time_point captured;
   PipelineFrameResult result;
   cv::Mat matched_right;
+  cv::Mat matched_left;  // only with RunOptions::observe_matched_left
   double latency_ms = 0;
 };
 using PacketPtr = std::unique_ptr<Packet>;
@@ -396,6 +438,10 @@ RunSummary RunThreaded(StereoSource& source, FramePipeline& pipeline, const RunO
         if (free_packets.PopFor(p, kForever) != BoundedQueue<PacketPtr>::Pop::kItem) break;
         pacer.Wait();
         const ReadResult read = source.Read(p->frame);
+        if (std::vector<std::string> notices = source.TakeNotices(); !notices.empty()) {
+          std::lock_guard lock(shared_mutex);
+          for (std::string& notice : notices) capture_warnings.push_back(std::move(notice));
+        }
         if (read.status == ReadStatus::kEnd) {
           std::lock_guard lock(shared_mutex);
           end_reason = read.reason;
@@ -466,19 +512,13 @@ RunSummary RunThreaded(StereoSource& source, FramePipeline& pipeline, const RunO
             stall_reported = true;
             post_warning(StallMessage(description, waited_ms));
           }
-          if (options.stall_end_ms > 0 && waited_ms >= options.stall_end_ms) {
-            char buf[48];
-            std::snprintf(buf, sizeof buf, "%.1f s", waited_ms / 1000.0);
-            stall_reason = "no pair from " + description + " for " + buf + ": source lost";
+          if (live && options.stall_end_ms > 0 && waited_ms >= options.stall_end_ms) {
+            stall_reason = StallEndReason(description, waited_ms);
             break;
           }
           continue;
         }
-        if (stall_reported) {
-          char buf[48];
-          std::snprintf(buf, sizeof buf, "%.1f s", RunOutputs::Ms(now - last_pair) / 1000.0);
-          post_warning("pairs from " + description + " resumed after " + buf);
-        }
+        if (stall_reported) post_warning(ResumedMessage(description, RunOutputs::Ms(now - last_pair)));
         stall_reported = false;
         last_pair = now;
         if (StopRequested(options)) {  // arrived while the stop was requested: not started
@@ -504,6 +544,7 @@ RunSummary RunThreaded(StereoSource& source, FramePipeline& pipeline, const RunO
         // being known, the capture queue's wait included.
         p->latency_ms = RunOutputs::Ms(Clock::now() - p->captured);
         pipeline.matched_right().copyTo(p->matched_right);
+        if (options.observe_matched_left) pipeline.matched_left().copyTo(p->matched_left);
         ++processed;
         processed_count.store(processed);
         if (!processed_q.Push(std::move(p))) break;
@@ -538,7 +579,7 @@ RunSummary RunThreaded(StereoSource& source, FramePipeline& pipeline, const RunO
     if (!output_error && !output_stop.load()) {
       try {
         if (!outputs.Write(p->frame, p->index, p->latency_ms, p->result, p->matched_right,
-                           p->captured, dropped.load(), true))
+                           p->matched_left, p->captured, dropped.load(), true))
           output_stop.store(true);
         ++written;
         if (progress) progress(written, total);

@@ -51,14 +51,24 @@ struct RunOptions {
   // Pace the reading: at most this many pairs per second (replaying a
   // recording in real time), frames per second; 0: as fast as possible.
   double max_rate_fps = 0;
-  // Pipelined: no pair from the source for this long is reported through
-  // the warning callback (a stalled or disconnected camera), milliseconds;
-  // "within a second" of the fault. Frames arriving again are reported too.
+  // No pair from the source for this long is reported through the warning
+  // callback (a stalled or disconnected camera), milliseconds; "within a
+  // second" of the fault. Frames arriving again are reported too. Both
+  // runtimes; the single-thread one sees the time only when a Read()
+  // returns (sources bound their Read(): grab timeouts, reopen backoff).
+  // 0: no report.
   int stall_report_ms = 500;
-  // Pipelined: no pair for this long ends the run cleanly (end_reason says
-  // why), milliseconds; the source's own grab retries (SourceOptions) run
-  // meanwhile. 0: wait for ever.
+  // Live sources (cameras): no pair for this long ends the run cleanly
+  // (end_reason says why), milliseconds; the source's own grab retries and
+  // camera reopening (SourceOptions) run meanwhile. Both runtimes. Files are
+  // read to their end however slowly (their stream ends by itself). 0: wait
+  // for ever.
   int stall_end_ms = 5000;
+  // Hand the observer the pipeline's matched left image too
+  // (RunFrameView::matched_left; empty when false): the dense depth view
+  // matches the same rectified, registration-corrected pair as the boxes.
+  // Pipelined, it costs one image copy per frame, so it is asked for.
+  bool observe_matched_left = false;
   std::string Check() const;
 };
 
@@ -68,6 +78,9 @@ struct RunFrameView {
   const StereoFrame& frame;              // the raw pair (left, right, names, index)
   const PipelineFrameResult& result;     // detections, stage timings, counts
   const cv::Mat& matched_right;          // the image the boxes are in (rectified or raw)
+  // Its partner as the pipeline matched it (FramePipeline::matched_left());
+  // empty unless RunOptions::observe_matched_left.
+  const cv::Mat& matched_left;
   double latency_ms = 0;                 // CONTRACT latency of this frame
   double capture_to_output_ms = 0;       // pair in memory -> this call (queues included)
   int64_t frames_processed = 0;          // including this one
@@ -98,7 +111,9 @@ struct RunSummary {
 };
 
 using RunProgress = std::function<void(int64_t frames_done, std::optional<int64_t> total)>;
-// Warnings (skipped pairs, stalls) arrive on the calling thread; progress too.
+// Warnings (skipped pairs, stalls, the source's notices such as "cam:1 lost,
+// reopening (attempt 2)" and "cam:1 back") arrive on the calling thread;
+// progress too.
 using RunWarning = std::function<void(const std::string& line)>;
 
 // Throws std::runtime_error when an output cannot be written (naming it).

@@ -50,6 +50,7 @@ class LabellingPipeline final : public FramePipeline {
   LabellingPipeline(FramePipeline& inner, ObjectRecognizer recognizer);
   void Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result) override;
   const cv::Mat& matched_right() const override { return inner_.matched_right(); }
+  const cv::Mat& matched_left() const override { return inner_.matched_left(); }
   // The last frame's labelling, and totals over all frames.
   const LabelReport& last_report() const { return last_; }
   int64_t total_labelled() const { return total_labelled_; }

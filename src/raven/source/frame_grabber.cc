@@ -5,6 +5,7 @@
 #include <cstdio>
 #include <filesystem>
 #include <stdexcept>
+#include <thread>
 #include <vector>
 
 #include <opencv2/videoio.hpp>
@@ -66,9 +67,17 @@ struct PairFinisher {
 class CameraPairSource : public StereoSource {
  public:
   CameraPairSource(std::unique_ptr<FrameGrabber> left, std::unique_ptr<FrameGrabber> right,
-                   const SourceOptions& options, SteadyClockFn now)
-      : left_(std::move(left)), right_(std::move(right)), options_(options), now_(std::move(now)) {
+                   const SourceOptions& options, SteadyClockFn now, CameraReopen reopen)
+      : options_(options), now_(std::move(now)), sleep_(std::move(reopen.sleep)) {
     if (!now_) now_ = [] { return std::chrono::steady_clock::now(); };
+    if (!sleep_) sleep_ = [](std::chrono::steady_clock::duration d) { std::this_thread::sleep_for(d); };
+    // Names are kept apart from the grabbers: a lost camera has none.
+    left_.name = left->Name();
+    right_.name = right->Name();
+    left_.grabber = std::move(left);
+    right_.grabber = std::move(right);
+    left_.reopen = std::move(reopen.left);
+    right_.reopen = std::move(reopen.right);
   }
 
   ReadResult Read(StereoFrame& frame) override {
@@ -81,7 +90,8 @@ class CameraPairSource : public StereoSource {
     }
     const int64_t index = next_++;
     frame.index = index;
-    std::string reason = CapturePair(frame);
+    std::string reason = ReopenLostCameras();
+    if (reason.empty()) reason = CapturePair(frame);
     if (!reason.empty()) {
       ++stats_.frames_skipped;
       ++consecutive_skips_;
@@ -90,31 +100,127 @@ class CameraPairSource : public StereoSource {
     }
     consecutive_skips_ = 0;
     ++stats_.frames_read;
+    // A reopened camera is only "back" once it has delivered its half of a
+    // pair: opening is not enough (a stalled device may open and stay mute).
+    for (Camera* camera : {&left_, &right_}) {
+      if (camera->attempts == 0) continue;
+      char away[32];
+      std::snprintf(away, sizeof away, "%.1f s",
+                    std::chrono::duration<double>(now_() - camera->lost_at).count());
+      notices_.push_back(camera->name + " back (reopened on attempt " +
+                         std::to_string(camera->attempts) + ", " + away + " after it was lost)");
+      camera->attempts = 0;
+    }
     return {ReadStatus::kOk, index, {}};
   }
 
   std::string Describe() const override {
-    return "cameras " + left_->Name() + " + " + right_->Name();
+    return "cameras " + left_.name + " + " + right_.name;
   }
 
   bool IsLive() const override { return true; }
 
  private:
+  using TimePoint = std::chrono::steady_clock::time_point;
+
+  // One camera and its fault state.
+  struct Camera {
+    std::unique_ptr<FrameGrabber> grabber;  // null while lost
+    std::string name;                       // "cam:1"
+    FrameGrabberFactory reopen;             // empty: never reopened
+    int64_t grabs = 0;                      // successful grabs, across reopens (frame names)
+    int failed_in_a_row = 0;                // Grab() false since the last frame it delivered
+    int attempts = 0;                       // reopen attempts since it was lost; 0: not lost
+    TimePoint lost_at{}, next_attempt{};
+  };
+
+  bool CanReopen(const Camera& camera) const {
+    return options_.reopen_after_failed_grabs > 0 && static_cast<bool>(camera.reopen);
+  }
+
+  // The wait after failed reopen attempt k (k >= 1): reopen_backoff_ms,
+  // doubled per attempt, at most reopen_backoff_max_ms.
+  std::chrono::milliseconds Backoff(int attempt) const {
+    int64_t ms = options_.reopen_backoff_ms;
+    for (int k = 1; k < attempt && ms < options_.reopen_backoff_max_ms; ++k) ms *= 2;
+    return std::chrono::milliseconds(std::min<int64_t>(ms, options_.reopen_backoff_max_ms));
+  }
+
+  // Releases a camera taken as disconnected, so that the device is free to
+  // be opened again, and schedules the first (or next) reopen attempt.
+  void Release(Camera& camera) {
+    camera.grabber.reset();
+    const TimePoint now = now_();
+    if (camera.attempts == 0) {
+      camera.lost_at = now;
+      camera.next_attempt = now;
+    } else {
+      // Reopened, but failing again: back off as after a failed attempt.
+      camera.next_attempt = now + Backoff(camera.attempts);
+    }
+  }
+
+  // Opens the lost cameras again, each after its backoff. Returns empty when
+  // both cameras have a grabber, else why this pair is skipped.
+  std::string ReopenLostCameras() {
+    std::string reason;
+    for (Camera* camera : {&left_, &right_}) {
+      if (camera->grabber) continue;
+      const TimePoint now = now_();
+      if (now < camera->next_attempt) sleep_(camera->next_attempt - now);
+      const int attempt = ++camera->attempts;
+      ++stats_.reopen_attempts;
+      notices_.push_back(camera->name + " lost, reopening (attempt " + std::to_string(attempt) + ")");
+      std::string failure;
+      try {
+        camera->grabber = camera->reopen();
+        if (!camera->grabber) failure = "no camera returned";
+      } catch (const std::exception& e) {
+        failure = e.what();
+      }
+      if (failure.empty()) {
+        ++stats_.reopens;
+        camera->failed_in_a_row = 0;
+        continue;
+      }
+      const std::chrono::milliseconds wait = Backoff(attempt);
+      camera->next_attempt = now_() + wait;
+      if (!reason.empty()) reason += "; ";
+      reason += camera->name + " reopen attempt " + std::to_string(attempt) + " failed (" + failure +
+                "), next in " + std::to_string(wait.count()) + " ms";
+    }
+    return reason;
+  }
+
   // One grab, timed. Returns empty, or what went wrong.
-  std::string TimedGrab(FrameGrabber& grabber, int64_t& grab_count) {
+  std::string TimedGrab(Camera& camera) {
     const auto start = now_();
-    const bool ok = grabber.Grab();
+    const bool ok = camera.grabber->Grab();
     const double elapsed_ms =
         std::chrono::duration<double, std::milli>(now_() - start).count();
-    if (!ok) return grabber.Name() + " grab failed";
-    ++grab_count;
+    if (!ok) {
+      ++camera.failed_in_a_row;
+      return camera.name + " grab failed";
+    }
+    camera.failed_in_a_row = 0;
+    ++camera.grabs;
     // A late frame is refused even though it arrived: the thesis treats a
     // capture over the board's timeout as failed and recaptures (3.3), and
     // a late right frame would be far from its left partner in time.
     if (elapsed_ms > options_.grab_timeout_ms)
-      return grabber.Name() + " grab took " + FormatMs(elapsed_ms) + " ms, over grab_timeout_ms " +
+      return camera.name + " grab took " + FormatMs(elapsed_ms) + " ms, over grab_timeout_ms " +
              std::to_string(options_.grab_timeout_ms);
     return {};
+  }
+
+  // After a failed grab: when the camera has failed often enough in a row to
+  // be taken as disconnected, releases it and returns why the pair ends
+  // here (retrying a released camera is pointless); else empty.
+  std::string LostAfter(Camera& camera, const std::string& failure) {
+    if (!CanReopen(camera) || camera.failed_in_a_row < options_.reopen_after_failed_grabs) return {};
+    Release(camera);
+    return camera.name + " lost: " + std::to_string(camera.failed_in_a_row) +
+           " grabs in a row failed (last: " + failure + "); released, to be reopened";
   }
 
   // Fills frame; returns empty or why the pair is skipped.
@@ -125,40 +231,45 @@ class CameraPairSource : public StereoSource {
       if (attempt > 0) ++stats_.grab_retries;
       // Left first (Figure 3.3), then right, both before either retrieve:
       // grab() latches the exposure, retrieve() only decodes it.
-      failure = TimedGrab(*left_, left_grabs_);
-      if (!failure.empty()) continue;
-      failure = TimedGrab(*right_, right_grabs_);
+      failure = TimedGrab(left_);
+      if (!failure.empty()) {
+        if (std::string lost = LostAfter(left_, failure); !lost.empty()) return lost;
+        continue;
+      }
+      failure = TimedGrab(right_);
       if (!failure.empty()) {
         // Never keep this left frame for a later right one: the two would
         // not be the same instant. Start the pair again from the left.
         ++stats_.left_discarded;
-        failure += " after a good " + left_->Name() + " grab (left frame discarded)";
+        if (std::string lost = LostAfter(right_, failure); !lost.empty())
+          return lost + " (" + left_.name + " frame discarded)";
+        failure += " after a good " + left_.name + " grab (left frame discarded)";
         continue;
       }
-      if (!left_->Retrieve(finisher_.left_raw)) {
-        failure = left_->Name() + " retrieve failed (frame could not be decoded)";
+      if (!left_.grabber->Retrieve(finisher_.left_raw)) {
+        failure = left_.name + " retrieve failed (frame could not be decoded)";
         continue;
       }
-      if (!right_->Retrieve(finisher_.right_raw)) {
-        failure = right_->Name() + " retrieve failed (frame could not be decoded)";
+      if (!right_.grabber->Retrieve(finisher_.right_raw)) {
+        failure = right_.name + " retrieve failed (frame could not be decoded)";
         continue;
       }
       // Sizes and conversion are not retried: a camera that delivers the
       // wrong size will go on doing so.
-      return finisher_.Finish(left_->Name() + "#" + std::to_string(left_grabs_ - 1),
-                              right_->Name() + "#" + std::to_string(right_grabs_ - 1), options_,
+      return finisher_.Finish(left_.name + "#" + std::to_string(left_.grabs - 1),
+                              right_.name + "#" + std::to_string(right_.grabs - 1), options_,
                               frame);
     }
     return "no pair in " + std::to_string(attempts) + " attempt" + (attempts > 1 ? "s" : "") +
            "; last: " + failure;
   }
 
-  std::unique_ptr<FrameGrabber> left_, right_;
+  Camera left_, right_;
   SourceOptions options_;
   SteadyClockFn now_;
+  SleepFn sleep_;
   PairFinisher finisher_;
   int64_t next_ = 0;
-  int64_t left_grabs_ = 0, right_grabs_ = 0;  // successful grabs per camera
   int consecutive_skips_ = 0;
   std::string last_skip_reason_;
   bool ended_ = false;
@@ -391,11 +502,11 @@ std::unique_ptr<FrameGrabber> OpenCameraGrabber(int camera_index, const SourceOp
 std::unique_ptr<StereoSource> MakeCameraPairSource(std::unique_ptr<FrameGrabber> left,
                                                    std::unique_ptr<FrameGrabber> right,
                                                    const SourceOptions& options,
-                                                   SteadyClockFn now) {
+                                                   SteadyClockFn now, CameraReopen reopen) {
   source_internal::CheckOptionsOrThrow(options);
   CheckGrabbers(left, right, "MakeCameraPairSource");
   return std::make_unique<CameraPairSource>(std::move(left), std::move(right), options,
-                                            std::move(now));
+                                            std::move(now), std::move(reopen));
 }
 
 std::unique_ptr<StereoSource> MakeVideoPairSource(std::unique_ptr<FrameGrabber> left,

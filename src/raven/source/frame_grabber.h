@@ -93,6 +93,22 @@ std::unique_ptr<FrameGrabber> OpenCameraGrabber(int camera_index, const SourceOp
 // The clock the camera source times grabs with; tests pass a fake.
 using SteadyClockFn = std::function<std::chrono::steady_clock::time_point()>;
 
+// Opens one camera again after it was lost: returns the new grabber, or
+// throws (a std::exception whose what() says why, as OpenCameraGrabber's
+// std::runtime_error does). A null return counts as a failed attempt.
+using FrameGrabberFactory = std::function<std::unique_ptr<FrameGrabber>()>;
+
+// How the camera source waits between reopen attempts; tests pass a fake
+// that advances their fake clock.
+using SleepFn = std::function<void(std::chrono::steady_clock::duration)>;
+
+// Reopening lost cameras (SourceOptions::reopen_after_failed_grabs). The
+// factories are called on the thread that calls Read().
+struct CameraReopen {
+  FrameGrabberFactory left, right;  // empty: that camera is never reopened
+  SleepFn sleep;                    // empty: std::this_thread::sleep_for
+};
+
 // Two cameras under the capture discipline of thesis 3.3 (Figure 3.3):
 //   1. grab left; a grab that fails or takes longer than grab_timeout_ms is
 //      retried (the thesis's board "times out after 100 ms, then successive
@@ -107,11 +123,23 @@ using SteadyClockFn = std::function<std::chrono::steady_clock::time_point()>;
 // is reported kSkipped with the last failure as the reason. After
 // max_consecutive_skips skipped pairs in a row the stream ends (kEnd, with
 // a reason): the camera is taken as lost. Index = pair attempts so far.
+//
+// Disconnects: a camera that fails reopen_after_failed_grabs grabs in a row
+// (and has a factory in `reopen`) is released at once, so the device is
+// free, and the pair is skipped. The next Read() opens it again through the
+// factory (attempt 1, immediately); a failed attempt skips that pair too,
+// and each later Read() first waits out the backoff (reopen_backoff_ms,
+// doubling, at most reopen_backoff_max_ms) and tries again. A reopened
+// camera that goes on failing is released again after as many failed grabs.
+// Every attempt is a notice ("cam:1 lost, reopening (attempt 2)"), and so is
+// the first pair formed after it ("cam:1 back (...)"): TakeNotices(). The
+// frame names go on counting grabs across a reopen.
 // Throws std::invalid_argument for null grabbers or bad options.
 std::unique_ptr<StereoSource> MakeCameraPairSource(std::unique_ptr<FrameGrabber> left,
                                                    std::unique_ptr<FrameGrabber> right,
                                                    const SourceOptions& options,
-                                                   SteadyClockFn now = {});
+                                                   SteadyClockFn now = {},
+                                                   CameraReopen reopen = {});
 
 // Two video files read in lock step: grab both, check their positions
 // agree, retrieve both. The end of either ends the stream (kEnd; the reason

@@ -69,6 +69,12 @@ std::string SourceOptions::Check() const {
     return RangeError("max_grab_retries", 0, 100, max_grab_retries);
   if (max_consecutive_skips < 1 || max_consecutive_skips > 1000000)
     return RangeError("max_consecutive_skips", 1, 1000000, max_consecutive_skips);
+  if (reopen_after_failed_grabs < 0 || reopen_after_failed_grabs > 1000000)
+    return RangeError("reopen_after_failed_grabs", 0, 1000000, reopen_after_failed_grabs);
+  if (reopen_backoff_ms < 1 || reopen_backoff_ms > 60000)
+    return RangeError("reopen_backoff_ms", 1, 60000, reopen_backoff_ms);
+  if (reopen_backoff_max_ms < reopen_backoff_ms || reopen_backoff_max_ms > 60000)
+    return RangeError("reopen_backoff_max_ms", reopen_backoff_ms, 60000, reopen_backoff_max_ms);
   // OpenCV's own decoder limits (CV_IO_MAX_IMAGE_WIDTH/HEIGHT 2^20,
   // CV_IO_MAX_IMAGE_PIXELS 2^30) bound ours.
   if (max_image_side < 1 || max_image_side > (1 << 20))
@@ -140,7 +146,12 @@ std::unique_ptr<StereoSource> OpenStereoSource(const std::string& left_spec,
       // released by its unique_ptr before the exception leaves.
       auto left_grabber = OpenCameraGrabber(left.camera, options);
       auto right_grabber = OpenCameraGrabber(right.camera, options);
-      return MakeCameraPairSource(std::move(left_grabber), std::move(right_grabber), options);
+      // A lost camera is opened again the way it was opened first.
+      CameraReopen reopen;
+      reopen.left = [index = left.camera, options] { return OpenCameraGrabber(index, options); };
+      reopen.right = [index = right.camera, options] { return OpenCameraGrabber(index, options); };
+      return MakeCameraPairSource(std::move(left_grabber), std::move(right_grabber), options, {},
+                                  std::move(reopen));
     }
     case SpecKind::kFolder:
       return OpenImageFolderPair(left_spec, right_spec, options);

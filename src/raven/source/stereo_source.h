@@ -26,6 +26,8 @@
 #include <memory>
 #include <optional>
 #include <string>
+#include <utility>
+#include <vector>
 
 #include <opencv2/core.hpp>
 
@@ -74,6 +76,8 @@ struct SourceStats {
   int64_t frames_skipped = 0;  // Read() results with kSkipped
   int64_t grab_retries = 0;    // cameras: grab attempts after the first for a pair (3.3)
   int64_t left_discarded = 0;  // cameras: good left grabs thrown away because right failed
+  int64_t reopen_attempts = 0; // cameras: attempts to open a lost camera again
+  int64_t reopens = 0;         // cameras: of those, the ones that opened it
 };
 
 struct SourceOptions {
@@ -89,6 +93,30 @@ struct SourceOptions {
   // as lost and the stream ends (kEnd with a reason) instead of skipping
   // forever. 30 is about one second of video.
   int max_consecutive_skips = 30;
+  // Cameras: after this many failed grabs of one camera in a row (Grab()
+  // false: the device delivered nothing; a late frame is not a failure) it
+  // is taken as disconnected: released at once and opened again (same
+  // index, same requested size and rate), reported as "cam:N lost,
+  // reopening (attempt K)" and, once a pair is formed again, "cam:N back".
+  // The thesis's "successive attempts ... to recapture" (3.3) carried one
+  // level up, to the device. 8 is two pairs' worth of attempts at the
+  // default max_grab_retries, so a single bad pair never triggers it, and a
+  // camera whose grabs fail at the 100 ms timeout is released after 0.8 s.
+  // The pairs skipped meanwhile count towards max_consecutive_skips as
+  // before. 0: never reopen.
+  int reopen_after_failed_grabs = 8;
+  // Cameras: the first reopen attempt is made at once; after each failed
+  // one the next waits this long, doubled per attempt up to
+  // reopen_backoff_max_ms, milliseconds. A camera that re-enumerates after a
+  // USB glitch is back within a few hundred milliseconds; backing off keeps
+  // a dead one from being probed in a tight loop (each open probes the
+  // backends).
+  int reopen_backoff_ms = 250;
+  // The longest wait between reopen attempts, milliseconds. It bounds how
+  // long one Read() blocks while a camera is lost, so how long a stopped
+  // run waits for its capture thread, and finds a camera that returns
+  // within about a second of its return.
+  int reopen_backoff_max_ms = 1000;
   // Image files whose header declares a side longer than this are refused
   // before decoding (a crafted header must not make us allocate gigabytes),
   // pixels. 16384 is well above any camera the pipeline is meant for.
@@ -135,8 +163,16 @@ class StereoSource {
 
   const SourceStats& Stats() const { return stats_; }
 
+  // Events of the stream that are no pair's outcome but that people should
+  // hear about ("cam:1 lost, reopening (attempt 2)", "cam:1 back"), oldest
+  // first, gathered since the last call; the runner passes them to its
+  // warning callback after every Read(). Same thread as Read(). Allocates
+  // nothing when there are none.
+  std::vector<std::string> TakeNotices() { return std::exchange(notices_, {}); }
+
  protected:
   SourceStats stats_;
+  std::vector<std::string> notices_;
 };
 
 // Parses a camera spec strictly: "cam:N" with N a non-negative decimal

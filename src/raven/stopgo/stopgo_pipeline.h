@@ -108,7 +108,7 @@ class StopGoPipeline final : public FramePipeline {
   // reused.
   void Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result) override;
 
-  const cv::Mat& matched_left() const { return *left_used_; }
+  const cv::Mat& matched_left() const override { return *left_used_; }
   const cv::Mat& matched_right() const override { return *right_used_; }
 
   // Intermediate results of the last Process() (for tests and annotation).

@@ -11,6 +11,7 @@
 
 #include "../testing/counting_new.h"
 #include "raven/cluster/histogram_zoom.h"
+#include "raven/cluster/window_fit.h"
 #include "synthetic_scene.h"
 
 using raven::testing::g_allocations;
@@ -65,6 +66,31 @@ TEST(FuseWindowsByRangeAllocation, NothingWhenTheOutputHasCapacity) {
   int fusions = 0;
   EXPECT_EQ(AllocationsDuring([&] { fusions = FuseWindowsByRange(in, FuseOptions{}, out); }), 0);
   EXPECT_EQ(fusions, 4);
+}
+
+TEST(WindowFitAllocation, AWarmWorkspaceAllocatesNothingPerFrame) {
+  // Frames of coloured squares on noise, windows on and off them.
+  cv::Mat image(120, 160, CV_8UC3);
+  cv::randu(image, cv::Scalar::all(60), cv::Scalar::all(90));
+  for (int k = 0; k < 6; ++k)
+    image(cv::Rect(10 + 24 * k, 20 + 10 * k, 6 + 2 * k, 6 + k)).setTo(cv::Scalar(30, 30, 220));
+  std::vector<cv::Rect> start;
+  for (int k = 0; k < 6; ++k) start.emplace_back(8 + 24 * k, 18 + 10 * k, 6, 6);
+  start.emplace_back(0, 0, 6, 6);
+  std::vector<cv::Rect> windows = start;
+  std::vector<WindowFit> fits;
+  WindowFitWorkspace workspace;
+  FitWindowsToColourRegions(image, windows, {}, fits, workspace);  // warm
+  int fitted = 0;
+  const long allocations = AllocationsDuring([&] {
+    for (int pass = 0; pass < 3; ++pass) {
+      windows = start;  // same size: no reallocation
+      FitWindowsToColourRegions(image, windows, {}, fits, workspace);
+      for (const WindowFit& f : fits) fitted += f.status == WindowFitStatus::kFitted;
+    }
+  });
+  EXPECT_EQ(allocations, 0);
+  EXPECT_GE(fitted, 3 * 4);  // most squares fitted: the test measures the warm path
 }
 
 }  // namespace

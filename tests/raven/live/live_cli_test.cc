@@ -222,7 +222,10 @@ TEST_F(LiveCli, NoWindowWithoutShow) {
 TEST_F(LiveCli, HelpListsTheLiveFlagsAndKeys) {
   const CommandResult r = RunRaven("run --help");
   for (const char* s : {"--show", "--calibration-mode", "--record", "--runtime", "--rate",
-                        "--show-snapshot", "space pause", "130"})
+                        "--show-snapshot", "space pause", "130",
+                        // camera faults: retries, reopening and its reports, the clean end
+                        "8 failed grabs in a row", "reopening (attempt K)", "cam:N back",
+                        "no pair arrives for 5 s"})
     EXPECT_NE(r.out.find(s), std::string::npos) << s;
   EXPECT_EQ(RunRaven("run --sequence " + Sequence() + " --runtime fast").exit_status, 2);
 }

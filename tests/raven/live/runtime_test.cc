@@ -2,6 +2,7 @@
 // lines for files, newest-frame-wins with counted drops for live sources,
 // clean stops, and camera faults reported within a second.
 #include <atomic>
+#include <cmath>
 #include <chrono>
 #include <deque>
 #include <fstream>
@@ -19,6 +20,7 @@
 #include "raven/pipeline/runner.h"
 #include "raven/sim/scenario.h"
 #include "raven/sim/simulate.h"
+#include "raven/source/frame_grabber.h"
 #include "raven/source/stereo_source.h"
 
 namespace raven {
@@ -143,6 +145,60 @@ TEST(PipelinedRuntime, FilesGiveTheSameLinesAsTheSingleThreadRun) {
   for (const auto& l : runs[0]) objects += static_cast<int>(l["objects"].size());
   EXPECT_GT(objects, 0) << "the drive has detections to compare";
   EXPECT_EQ(runs[0], runs[1]);
+}
+
+// The observer's matched pair (what `raven run --dense` feeds the dense
+// view): with an OpenCV calibration in the rig it is the rectified pair the
+// pipeline matched, not the raw one, in both runtimes; and it is only
+// handed over when asked for.
+TEST(PipelinedRuntime, TheObserverGetsTheRectifiedPairThePipelineMatched) {
+  const std::string seq = SimulatedSequence();
+  Rig rig = ReadRigFile(seq + "/rig.yml");
+  // A calibration with barrel distortion: rectification moves every pixel
+  // off the centre, so the rectified image is far from the raw one.
+  const double fx = 0.5 * rig.image_width / std::tan(0.5 * rig.hfov_deg * CV_PI / 180.0);
+  OpenCvCalibration c;
+  c.M1 = (cv::Mat_<double>(3, 3) << fx, 0, 0.5 * (rig.image_width - 1), 0, fx,
+          0.5 * (rig.image_height - 1), 0, 0, 1);
+  c.M2 = c.M1.clone();
+  c.D1 = (cv::Mat_<double>(1, 5) << -0.2, 0, 0, 0, 0);
+  c.D2 = c.D1.clone();
+  c.R = cv::Mat::eye(3, 3, CV_64F);
+  c.T = (cv::Mat_<double>(3, 1) << -rig.baseline_m, 0, 0);
+  rig.calibration = c;
+  for (bool pipelined : {false, true}) {
+    for (bool asked : {false, true}) {
+      SCOPED_TRACE(std::string(pipelined ? "pipelined" : "single-thread") +
+                   (asked ? ", asked" : ", not asked"));
+      SourceOptions source_options;
+      source_options.expected_size = cv::Size(rig.image_width, rig.image_height);
+      auto source = OpenSequenceFolder(seq, source_options);
+      RavenPipeline pipeline(rig);
+      ASSERT_TRUE(pipeline.geometry().NeedsRectification());
+      RavenPipeline reference(rig);  // the same pipeline, run here on the raw pair
+      PipelineFrameResult reference_result;
+      RunOptions options;
+      options.pipelined = pipelined;
+      options.max_frames = 4;
+      options.observe_matched_left = asked;
+      int observed = 0;
+      RunPipeline(*source, pipeline, options, {}, {}, [&](const RunFrameView& v) {
+        ++observed;
+        if (!asked) {
+          EXPECT_TRUE(v.matched_left.empty());
+          return true;
+        }
+        reference.Process(v.frame.left, v.frame.right, reference_result);
+        EXPECT_EQ(cv::norm(v.matched_left, reference.matched_left(), cv::NORM_INF), 0);
+        EXPECT_EQ(cv::norm(v.matched_right, reference.matched_right(), cv::NORM_INF), 0);
+        EXPECT_GT(cv::norm(v.matched_left, v.frame.left, cv::NORM_L1),
+                  10.0 * v.frame.left.total())
+            << "the raw left image, not the rectified one";
+        return true;
+      });
+      EXPECT_EQ(observed, 4);
+    }
+  }
 }
 
 TEST(PipelinedRuntime, SlowProcessingDropsNothingFromFiles) {
@@ -289,6 +345,138 @@ TEST(CameraFaults, ASilentCameraEndsTheRunAfterStallEnd) {
   ASSERT_FALSE(warnings.empty());
   EXPECT_NE(warnings[0].find("stalled"), std::string::npos);
   EXPECT_EQ(static_cast<int64_t>(ReadLines(options.detections_path).size()), s.frames_processed);
+}
+
+// Camera disconnects through the real camera source (MakeCameraPairSource)
+// on the real clock, in both runtimes. A camera delivers a frame every
+// millisecond; after `good_grabs` grabs it is unplugged: every grab fails at
+// once, as cv::VideoCapture::grab() does on a device that is gone.
+class UnpluggableCamera : public FrameGrabber {
+ public:
+  UnpluggableCamera(std::string name, int64_t good_grabs)
+      : name_(std::move(name)), good_grabs_(good_grabs) {}
+  bool Grab() override {
+    std::this_thread::sleep_for(1ms);
+    if (good_grabs_ >= 0 && grabs_ >= good_grabs_) return false;
+    ++grabs_;
+    return true;
+  }
+  bool Retrieve(cv::Mat& image) override {
+    image.create(12, 16, CV_8UC3);
+    image.setTo(cv::Scalar::all(static_cast<double>(grabs_ % 251)));
+    return true;
+  }
+  std::string Name() const override { return name_; }
+
+ private:
+  std::string name_;
+  int64_t good_grabs_;  // < 0: never unplugged
+  int64_t grabs_ = 0;
+};
+
+// cam:0 keeps going; cam:1 is unplugged after 5 grabs and its factory
+// fails `failed_reopens` times (< 0: always) before opening a good camera.
+std::unique_ptr<StereoSource> UnpluggedRightRig(int failed_reopens, std::atomic<int>& reopen_calls) {
+  SourceOptions options;
+  options.reopen_backoff_ms = 40;
+  options.reopen_backoff_max_ms = 80;
+  CameraReopen reopen;
+  reopen.right = [failed_reopens, &reopen_calls]() -> std::unique_ptr<FrameGrabber> {
+    const int call = ++reopen_calls;
+    if (failed_reopens < 0 || call <= failed_reopens)
+      throw std::runtime_error("cam:1: camera cannot be opened (no such device, or busy)");
+    return std::make_unique<UnpluggableCamera>("cam:1", -1);
+  };
+  return MakeCameraPairSource(std::make_unique<UnpluggableCamera>("cam:0", -1),
+                              std::make_unique<UnpluggableCamera>("cam:1", 5), options, {},
+                              std::move(reopen));
+}
+
+bool AnyContains(const std::vector<std::string>& lines, const std::string& text) {
+  for (const std::string& l : lines)
+    if (l.find(text) != std::string::npos) return true;
+  return false;
+}
+
+TEST(CameraFaults, ACameraThatComesBackIsReopenedAndTheRunGoesOn) {
+  for (bool pipelined : {false, true}) {
+    std::atomic<int> reopen_calls{0};
+    auto source = UnpluggedRightRig(/*failed_reopens=*/1, reopen_calls);
+    EchoPipeline pipeline;
+    raven::testing::TempDir tmp;
+    RunOptions options;
+    options.pipelined = pipelined;
+    options.max_frames = 15;
+    options.detections_path = tmp / "d.jsonl";
+    std::vector<std::string> warnings;
+    const RunSummary s = RunPipeline(*source, pipeline, options, {},
+                                     [&](const std::string& l) { warnings.push_back(l); });
+    SCOPED_TRACE(pipelined ? "pipelined" : "single-thread");
+    EXPECT_EQ(s.frames_processed, 15) << "frames go on being counted after the camera is back";
+    EXPECT_EQ(s.end_reason, "");
+    EXPECT_EQ(reopen_calls.load(), 2);
+    EXPECT_EQ(source->Stats().reopens, 1);
+    EXPECT_TRUE(AnyContains(warnings, "cam:1 lost: 8 grabs in a row failed"));
+    EXPECT_TRUE(AnyContains(warnings, "cam:1 lost, reopening (attempt 1)"));
+    EXPECT_TRUE(AnyContains(warnings, "cam:1 lost, reopening (attempt 2)"));
+    EXPECT_TRUE(AnyContains(warnings, "cam:1 back"));
+    EXPECT_EQ(static_cast<int64_t>(ReadLines(options.detections_path).size()), s.frames_processed);
+  }
+}
+
+TEST(CameraFaults, ACameraThatNeverComesBackEndsTheRunCleanly) {
+  for (bool pipelined : {false, true}) {
+    std::atomic<int> reopen_calls{0};
+    auto source = UnpluggedRightRig(/*failed_reopens=*/-1, reopen_calls);
+    EchoPipeline pipeline;
+    raven::testing::TempDir tmp;
+    RunOptions options;
+    options.pipelined = pipelined;
+    options.stall_report_ms = 100;
+    options.stall_end_ms = 500;
+    options.detections_path = tmp / "d.jsonl";
+    std::vector<std::string> warnings;
+    const auto start = Clock::now();
+    const RunSummary s = RunPipeline(*source, pipeline, options, {},
+                                     [&](const std::string& l) { warnings.push_back(l); });
+    SCOPED_TRACE(pipelined ? "pipelined" : "single-thread");
+    EXPECT_LT(std::chrono::duration<double>(Clock::now() - start).count(), 3.0);
+    EXPECT_NE(s.end_reason.find("source lost"), std::string::npos) << s.end_reason;
+    EXPECT_FALSE(s.interrupted);
+    EXPECT_GE(s.frames_processed, 1) << "the pairs before the unplugging";
+    EXPECT_GE(reopen_calls.load(), 2);
+    EXPECT_TRUE(AnyContains(warnings, "stalled or disconnected"));
+    EXPECT_TRUE(AnyContains(warnings, "cam:1 lost, reopening (attempt 2)"));
+    EXPECT_FALSE(AnyContains(warnings, "cam:1 back"));
+    // Every line is whole JSON (ReadLines parses each) and there is one per
+    // processed frame.
+    EXPECT_EQ(static_cast<int64_t>(ReadLines(options.detections_path).size()), s.frames_processed);
+  }
+}
+
+// Files are read to their end however slowly: a run of slow skipped pairs
+// is reported as a stall but does not end the run (stall_end_ms is for
+// cameras).
+TEST(CameraFaults, SlowFilesAreReadToTheirEnd) {
+  for (bool pipelined : {false, true}) {
+    std::vector<ScriptedSource::Step> steps = OkSteps(2);
+    for (int i = 0; i < 4; ++i) steps.push_back({ReadStatus::kSkipped, 60ms, "left/000009.png: corrupt"});
+    for (const auto& s : OkSteps(2)) steps.push_back(s);
+    ScriptedSource source(steps, /*live=*/false);
+    EchoPipeline pipeline;
+    RunOptions options;
+    options.pipelined = pipelined;
+    options.stall_report_ms = 100;
+    options.stall_end_ms = 150;
+    std::vector<std::string> warnings;
+    const RunSummary s = RunPipeline(source, pipeline, options, {},
+                                     [&](const std::string& l) { warnings.push_back(l); });
+    SCOPED_TRACE(pipelined ? "pipelined" : "single-thread");
+    EXPECT_EQ(s.frames_processed, 4);
+    EXPECT_EQ(s.end_reason, "");
+    EXPECT_TRUE(AnyContains(warnings, "stalled or disconnected"));
+    EXPECT_TRUE(AnyContains(warnings, "resumed after"));
+  }
 }
 
 TEST(PipelinedRuntime, SkippedPairsAreReportedOnTheCallingThread) {

@@ -2,7 +2,10 @@
 // is the tested library of synthetic data, STYLE "Tests").
 #include "raven/pipeline/raven_pipeline.h"
 
+#include <algorithm>
 #include <cmath>
+#include <cstdio>
+#include <vector>
 #include <fstream>
 
 #include <gmock/gmock.h>
@@ -10,6 +13,7 @@
 #include <nlohmann/json.hpp>
 
 #include "../testing/temp_dir.h"
+#include "raven/eval/matching.h"
 #include "raven/io/records.h"
 #include "raven/io/rig_file.h"
 #include "raven/pipeline/runner.h"
@@ -34,7 +38,9 @@ double ContainedFraction(const BoxPx& d, const BoxPx& t) {
 
 // On the ideal rig, the SUV ahead is found at its range in most frames of
 // the approach, with the disparity within one pixel (the thesis's proper
-// correspondence, Figure 4.6).
+// correspondence, Figure 4.6). The range is judged on the median: at 60 m
+// the SUV's disparity is ~1.2 px, where the 1-px tolerance admits any range
+// from 0.5x to 6x.
 TEST(RavenPipeline, FindsTheSuvOnTheIdealDrive) {
   sim::SimulationOptions options = sim::ScenarioOptions("ideal");
   options.frames = 12;
@@ -44,26 +50,34 @@ TEST(RavenPipeline, FindsTheSuvOnTheIdealDrive) {
   PipelineFrameResult result;
   sim::RenderedStereoFrame frame;
   int present = 0, found = 0;
-  double worst_range_error = 0;
+  std::vector<double> range_errors;
   for (int f = 0; f < options.frames; ++f) {
     simulator.Render(f, &frame);
     pipeline.Process(frame.left, frame.right, result);
     const TruthObject* suv = FindById(frame.truth, "suv-1");
     if (!suv) continue;
     ++present;
+    // The correctly corresponded detection most inside the SUV's box.
+    const Detection* best = nullptr;
+    double best_share = 0;
     for (const Detection& d : result.detections) {
-      if (ContainedFraction(d.bbox, suv->bbox) >= 0.5 &&
-          std::abs(d.disparity_px - suv->disparity_px) <= 1.0) {
-        ++found;
-        worst_range_error = std::max(
-            worst_range_error, std::abs(d.position_m[2] - suv->position_m[2]) / suv->position_m[2]);
-        break;
+      const double share = ContainedFraction(d.bbox, suv->bbox);
+      if (share >= 0.5 && std::abs(d.disparity_px - suv->disparity_px) <= 1.0 &&
+          (!best || share > best_share || (share == best_share && d.bbox.Area() > best->bbox.Area()))) {
+        best = &d;
+        best_share = share;
       }
     }
+    if (!best) continue;
+    ++found;
+    range_errors.push_back(std::abs(best->position_m[2] - suv->position_m[2]) / suv->position_m[2]);
   }
   ASSERT_GT(present, 10);
   EXPECT_GE(found, present * 3 / 4) << found << " of " << present;
-  EXPECT_LT(worst_range_error, 0.5);
+  ASSERT_FALSE(range_errors.empty());
+  std::nth_element(range_errors.begin(), range_errors.begin() + range_errors.size() / 2,
+                   range_errors.end());
+  EXPECT_LT(range_errors[range_errors.size() / 2], 0.1);
 }
 
 // Issue 4: a misaligned rig with registration preprocessing finds the SUV
@@ -113,6 +127,78 @@ TEST(RavenPipeline, RegistrationRestoresAMisalignedRig) {
   EXPECT_GE(corrected, aligned - 1);
   EXPECT_GE(on_read, aligned - 1);
   EXPECT_LT(uncorrected, aligned - 2);
+}
+
+// The signs of the `raven` drive (160x120, 3-20 px): frames in which a
+// detection is on the sign as `raven eval` assigns detections (eval::
+// AssignDetections: >= half of its box inside the sign's box grown by 1 px,
+// and no larger share inside another object, the facade or tree behind)
+// with the disparity within 1 px, and the median |width error| of those
+// detections.
+struct SignFinding {
+  int present = 0, found = 0;
+  double median_width_error = 1;
+};
+
+SignFinding FindSigns(const RavenPipelineOptions& po) {
+  sim::SimulationOptions options = sim::ScenarioOptions("raven");
+  options.frames = 60;
+  sim::Simulator simulator(options);
+  RavenPipeline pipeline(simulator.NominalRig(), po);
+  PipelineFrameResult result;
+  sim::RenderedStereoFrame frame;
+  SignFinding s;
+  std::vector<double> width_errors;
+  const eval::EvalOptions eval_options;
+  for (int f = 0; f < options.frames; ++f) {
+    simulator.Render(f, &frame);
+    pipeline.Process(frame.left, frame.right, result);
+    if (f < 20 || f % 2) continue;  // registration settles; every other frame of the approach
+    const std::vector<int> on = eval::AssignDetections(result.detections, frame.truth.objects, eval_options);
+    for (const char* id : {"stop-1", "do-not-enter-1", "merge-left-1", "crosswalk-1"}) {
+      const TruthObject* sign = FindById(frame.truth, id);
+      if (!sign || sign->bbox.w < 4 || sign->bbox.x + sign->bbox.w >= 159) continue;
+      ++s.present;
+      const int index = static_cast<int>(sign - frame.truth.objects.data());
+      double best = -1;
+      for (size_t k = 0; k < result.detections.size(); ++k) {
+        const Detection& d = result.detections[k];
+        if (on[k] != index || std::abs(d.disparity_px - sign->disparity_px) > 1.0) continue;
+        const double e = std::abs(d.bbox.w - sign->bbox.w) / sign->bbox.w;
+        if (best < 0 || e < best) best = e;
+      }
+      if (best >= 0) {
+        ++s.found;
+        width_errors.push_back(best);
+      }
+    }
+  }
+  if (!width_errors.empty()) {
+    std::nth_element(width_errors.begin(), width_errors.begin() + width_errors.size() / 2,
+                     width_errors.end());
+    s.median_width_error = width_errors[width_errors.size() / 2];
+  }
+  return s;
+}
+
+// Colour window fitting (cluster/window_fit.h) with the colour contrast
+// classifier finds more signs, with tighter boxes, than the thesis's
+// bin-sized zoom windows on scheme (d) features.
+TEST(RavenPipeline, WindowFittingFindsTheSignsWithTheirSize) {
+  RavenPipelineOptions thesis;
+  thesis.fit_windows = false;
+  thesis.features = ContrastOptions{};  // scheme (d)
+  const SignFinding before = FindSigns(thesis);
+  const SignFinding now = FindSigns(RavenPipelineOptions{});
+  std::printf("signs present %d: found %d -> %d, median |width error| %.2f -> %.2f\n",
+              now.present, before.found, now.found, before.median_width_error,
+              now.median_width_error);
+  ASSERT_GT(now.present, 40);
+  EXPECT_EQ(now.present, before.present);
+  EXPECT_GE(now.found, now.present * 8 / 10) << now.found << " of " << now.present;
+  EXPECT_GT(now.found, before.found);
+  EXPECT_LT(now.median_width_error, 0.3);
+  EXPECT_LT(now.median_width_error, before.median_width_error);
 }
 
 TEST(RavenPipeline, AutoPreprocessingIsOffForCalibratedRigs) {

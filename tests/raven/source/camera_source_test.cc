@@ -13,7 +13,9 @@
 #include <deque>
 #include <memory>
 #include <string>
+#include <stdexcept>
 #include <thread>
+#include <vector>
 
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
@@ -307,6 +309,176 @@ TEST(CameraPairSource, ReusesFrameBuffers) {
   for (int k = 0; k < 3; ++k) ASSERT_EQ(rig.source->Read(frame).status, ReadStatus::kOk);
   EXPECT_EQ(frame.left.data, left);
   EXPECT_EQ(frame.right_gray.data, gray);
+}
+
+// Reopening a disconnected camera (SourceOptions::reopen_after_failed_grabs):
+// the right camera's grabs fail for ever (unplugged); its factory records
+// the fake time of every call, throws for the first `failed_reopens` calls
+// (the device has not re-enumerated yet; < 0: never comes back) and then
+// opens a fresh camera (`mute_after_reopen`: one that fails too).
+struct ReopenRig {
+  // Counts the right cameras alive, to see the lost one released before
+  // the next is opened.
+  class CountedCamera : public FakeCamera {
+   public:
+    CountedCamera(FakeClock& clock, int& alive) : FakeCamera("cam:1", clock), alive_(alive) {
+      ++alive_;
+    }
+    ~CountedCamera() override { --alive_; }
+
+   private:
+    int& alive_;
+  };
+
+  FakeClock clock;
+  FakeCamera* left = nullptr;
+  int right_alive = 0;
+  int failed_reopens = 0;
+  bool mute_after_reopen = false;
+  std::vector<int64_t> reopen_ms;  // fake time of each factory call
+  std::vector<std::string> notices;
+  std::unique_ptr<StereoSource> source;
+
+  explicit ReopenRig(SourceOptions options = {}) {
+    auto l = std::make_unique<FakeCamera>("cam:0", clock);
+    auto r = std::make_unique<CountedCamera>(clock, right_alive);
+    left = l.get();
+    r->script_ = std::deque<Step>(1000, Step::kFail);
+    CameraReopen reopen;
+    reopen.right = [this]() -> std::unique_ptr<FrameGrabber> {
+      EXPECT_EQ(right_alive, 0) << "the lost camera is released before it is opened again";
+      reopen_ms.push_back(clock.now_ms);
+      const int calls = static_cast<int>(reopen_ms.size());
+      if (failed_reopens < 0 || calls <= failed_reopens)
+        throw std::runtime_error("cam:1: camera cannot be opened (no such device, or busy)");
+      auto fresh = std::make_unique<CountedCamera>(clock, right_alive);
+      if (mute_after_reopen) fresh->script_ = std::deque<Step>(1000, Step::kFail);
+      return fresh;
+    };
+    reopen.sleep = [this](std::chrono::steady_clock::duration d) {
+      clock.now_ms += std::chrono::duration_cast<std::chrono::milliseconds>(d).count();
+    };
+    source = MakeCameraPairSource(std::move(l), std::move(r), options, clock.Fn(), std::move(reopen));
+  }
+
+  ReadResult Read(StereoFrame& frame) {
+    ReadResult r = source->Read(frame);
+    if (r.status == ReadStatus::kOk) {
+      EXPECT_EQ(FrameNumberOf(frame.left), FrameNumberOf(frame.right))
+          << "mis-paired: left " << frame.left_name << ", right " << frame.right_name;
+    }
+    for (std::string& n : source->TakeNotices()) notices.push_back(std::move(n));
+    return r;
+  }
+};
+
+std::vector<int64_t> Gaps(const std::vector<int64_t>& times) {
+  std::vector<int64_t> gaps;
+  for (size_t i = 1; i < times.size(); ++i) gaps.push_back(times[i] - times[i - 1]);
+  return gaps;
+}
+
+TEST(CameraReopen, ADisconnectedCameraIsReleasedReopenedAndComesBack) {
+  ReopenRig rig;  // defaults: reopened after 8 failed grabs, backoff 250 ms doubling
+  rig.failed_reopens = 1;
+  StereoFrame frame;
+  // Pair 0: four right failures (1 + max_grab_retries), not yet a loss.
+  ReadResult r = rig.Read(frame);
+  ASSERT_EQ(r.status, ReadStatus::kSkipped);
+  EXPECT_THAT(r.reason, HasSubstr("no pair in 4 attempts"));
+  EXPECT_TRUE(rig.notices.empty());
+  EXPECT_EQ(rig.right_alive, 1);
+  // Pair 1: the eighth failure in a row: released.
+  r = rig.Read(frame);
+  ASSERT_EQ(r.status, ReadStatus::kSkipped);
+  EXPECT_THAT(r.reason, AllOf(HasSubstr("pair 1"), HasSubstr("cam:1 lost: 8 grabs in a row failed"),
+                              HasSubstr("cam:1 grab failed")));
+  EXPECT_EQ(rig.right_alive, 0);
+  EXPECT_TRUE(rig.reopen_ms.empty());
+  // Pair 2: attempt 1 at once; the device is not there yet.
+  r = rig.Read(frame);
+  ASSERT_EQ(r.status, ReadStatus::kSkipped);
+  EXPECT_THAT(r.reason, AllOf(HasSubstr("cam:1 reopen attempt 1 failed (cam:1: camera cannot be opened"),
+                              HasSubstr("next in 250 ms")));
+  // Pair 3: attempt 2, 250 ms later, opens it, and the pair is formed.
+  r = rig.Read(frame);
+  ASSERT_EQ(r.status, ReadStatus::kOk) << r.reason;
+  EXPECT_EQ(r.index, 3);
+  ASSERT_EQ(rig.reopen_ms.size(), 2u);
+  EXPECT_EQ(Gaps(rig.reopen_ms), (std::vector<int64_t>{250}));
+  ASSERT_EQ(rig.notices.size(), 3u);
+  EXPECT_EQ(rig.notices[0], "cam:1 lost, reopening (attempt 1)");
+  EXPECT_EQ(rig.notices[1], "cam:1 lost, reopening (attempt 2)");
+  EXPECT_THAT(rig.notices[2], ::testing::StartsWith("cam:1 back (reopened on attempt 2, "));
+  // Grab counts go on across the reopen: 8 left grabs were discarded.
+  EXPECT_EQ(frame.left_name, "cam:0#8");
+  EXPECT_EQ(frame.right_name, "cam:1#0");
+  for (int k = 0; k < 5; ++k) ASSERT_EQ(rig.Read(frame).status, ReadStatus::kOk);
+  EXPECT_EQ(rig.notices.size(), 3u) << "back is said once";
+  EXPECT_EQ(rig.source->Stats().reopen_attempts, 2);
+  EXPECT_EQ(rig.source->Stats().reopens, 1);
+  EXPECT_EQ(rig.source->Stats().frames_skipped, 3);
+  EXPECT_EQ(rig.source->Stats().frames_read, 6);
+}
+
+TEST(CameraReopen, ACameraThatNeverComesBackEndsTheStreamAfterBackingOff) {
+  SourceOptions options;
+  options.max_consecutive_skips = 7;
+  ReopenRig rig(options);
+  rig.failed_reopens = -1;
+  StereoFrame frame;
+  for (int k = 0; k < 7; ++k) ASSERT_EQ(rig.Read(frame).status, ReadStatus::kSkipped) << k;
+  const ReadResult end = rig.Read(frame);
+  ASSERT_EQ(end.status, ReadStatus::kEnd);
+  EXPECT_THAT(end.reason, AllOf(HasSubstr("7 pairs in a row skipped"),
+                                HasSubstr("cam:1 reopen attempt 5 failed")));
+  // Two pairs to find the loss, then five attempts: at once, then after
+  // 250, 500 and 1000 ms, then capped at reopen_backoff_max_ms.
+  EXPECT_EQ(Gaps(rig.reopen_ms), (std::vector<int64_t>{250, 500, 1000, 1000}));
+  ASSERT_EQ(rig.notices.size(), 5u);
+  EXPECT_EQ(rig.notices.back(), "cam:1 lost, reopening (attempt 5)");
+  EXPECT_EQ(rig.source->Describe(), "cameras cam:0 + cam:1");  // while it has no grabber
+  EXPECT_EQ(rig.source->Stats().reopens, 0);
+}
+
+TEST(CameraReopen, AReopenedCameraThatStaysMuteIsReleasedAgainAfterTheBackoff) {
+  ReopenRig rig;
+  rig.mute_after_reopen = true;
+  StereoFrame frame;
+  for (int k = 0; k < 6; ++k) ASSERT_EQ(rig.Read(frame).status, ReadStatus::kSkipped) << k;
+  // Pairs 0-1: lost; 2: reopened (opens), grabs fail 4 times; 3: 8 in a
+  // row, released; 4: attempt 2 after 250 ms.
+  ASSERT_GE(rig.reopen_ms.size(), 2u);
+  EXPECT_GE(rig.reopen_ms[1] - rig.reopen_ms[0], 250);
+  EXPECT_EQ(rig.source->Stats().reopens, static_cast<int64_t>(rig.reopen_ms.size()));
+  for (const std::string& n : rig.notices) EXPECT_THAT(n, ::testing::Not(HasSubstr("back")));
+}
+
+TEST(CameraReopen, ZeroTurnsReopeningOff) {
+  SourceOptions options;
+  options.reopen_after_failed_grabs = 0;
+  options.max_consecutive_skips = 5;
+  ReopenRig rig(options);
+  StereoFrame frame;
+  ReadResult r{ReadStatus::kSkipped, -1, {}};
+  for (int k = 0; k < 10 && r.status != ReadStatus::kEnd; ++k) r = rig.Read(frame);
+  EXPECT_EQ(r.status, ReadStatus::kEnd);
+  EXPECT_TRUE(rig.reopen_ms.empty());
+  EXPECT_TRUE(rig.notices.empty());
+  EXPECT_EQ(rig.right_alive, 1);  // never released
+}
+
+TEST(CameraReopen, OptionsAreChecked) {
+  SourceOptions o;
+  EXPECT_EQ(o.Check(), "");
+  o.reopen_after_failed_grabs = -1;
+  EXPECT_THAT(o.Check(), HasSubstr("reopen_after_failed_grabs"));
+  o = {};
+  o.reopen_backoff_ms = 0;
+  EXPECT_THAT(o.Check(), HasSubstr("reopen_backoff_ms"));
+  o = {};
+  o.reopen_backoff_max_ms = o.reopen_backoff_ms - 1;
+  EXPECT_THAT(o.Check(), HasSubstr("reopen_backoff_max_ms"));
 }
 
 // One real sleep, to check the default clock is steady_clock and in ms.

@@ -1,0 +1,263 @@
+#include "raven/cluster/window_fit.h"
+
+#include "raven/cluster/histogram_zoom.h"
+
+#include <algorithm>
+#include <array>
+#include <cmath>
+#include <stdexcept>
+
+namespace raven {
+namespace {
+
+struct Bgr {
+  int b = 0, g = 0, r = 0;
+};
+
+inline Bgr At(const cv::Mat& image, int x, int y) {
+  const uint8_t* p = image.ptr<uint8_t>(y) + 3 * x;
+  return {p[0], p[1], p[2]};
+}
+
+// Squared colour distance (eq. 3-1 before the root), integer units.
+inline int Distance2(const Bgr& a, const Bgr& b) {
+  const int db = a.b - b.b, dg = a.g - b.g, dr = a.r - b.r;
+  return db * db + dg * dg + dr * dr;
+}
+
+// Mean colours of the eight half-sides of the border ring of s (step 2).
+// Fewer than eight when a side is shorter than two pixels.
+int RingColours(const cv::Mat& image, const cv::Rect& s, std::array<Bgr, 8>& out) {
+  int n = 0;
+  const auto mean_of = [&](int x0, int y0, int dx, int dy, int count) {
+    if (count <= 0) return;
+    int64_t b = 0, g = 0, r = 0;
+    for (int i = 0; i < count; ++i) {
+      const Bgr c = At(image, x0 + i * dx, y0 + i * dy);
+      b += c.b;
+      g += c.g;
+      r += c.r;
+    }
+    out[n++] = {static_cast<int>(b / count), static_cast<int>(g / count),
+                static_cast<int>(r / count)};
+  };
+  const int x0 = s.x, y0 = s.y, x1 = s.x + s.width - 1, y1 = s.y + s.height - 1;
+  const int hw = s.width / 2, hh = s.height / 2;
+  mean_of(x0, y0, 1, 0, hw);                  // top, left half
+  mean_of(x0 + hw, y0, 1, 0, s.width - hw);   // top, right half
+  mean_of(x0, y1, 1, 0, hw);                  // bottom
+  mean_of(x0 + hw, y1, 1, 0, s.width - hw);
+  mean_of(x0, y0, 0, 1, hh);                  // left
+  mean_of(x0, y0 + hh, 0, 1, s.height - hh);
+  mean_of(x1, y0, 0, 1, hh);                  // right
+  mean_of(x1, y0 + hh, 0, 1, s.height - hh);
+  return n;
+}
+
+cv::Rect SearchRegion(const cv::Rect& window, double margin_factor, int min_margin,
+                      const cv::Size& size) {
+  const int m = std::max(min_margin, static_cast<int>(std::lround(
+                                         margin_factor * std::max(window.width, window.height))));
+  return cv::Rect(window.x - m, window.y - m, window.width + 2 * m, window.height + 2 * m) &
+         cv::Rect(0, 0, size.width, size.height);
+}
+
+}  // namespace
+
+std::string WindowFitOptions::Check() const {
+  if (!(std::isfinite(margin_factor) && margin_factor >= 0 && margin_factor <= 16))
+    return "margin_factor: must be in [0, 16]";
+  if (min_margin_px < 1 || min_margin_px > 1024) return "min_margin_px: must be in [1, 1024]";
+  if (!(std::isfinite(growth_factor) && growth_factor >= 1 && growth_factor <= 16))
+    return "growth_factor: must be in [1, 16]";
+  if (max_growths < 0 || max_growths > 8) return "max_growths: must be in [0, 8]";
+  if (!(std::isfinite(tolerance) && tolerance > 0 && tolerance <= 450))
+    return "tolerance: must be in (0, 450]";
+  if (!(std::isfinite(min_seed_contrast) && min_seed_contrast >= 0 && min_seed_contrast <= 450))
+    return "min_seed_contrast: must be in [0, 450]";
+  if (min_region_px < 1) return "min_region_px: must be >= 1";
+  if (edge_band_px < 1) return "edge_band_px: must be >= 1";
+  if (!(std::isfinite(min_edge_density) && min_edge_density >= 0))
+    return "min_edge_density: must be finite and >= 0";
+  if (!(std::isfinite(min_each_edge_density) && min_each_edge_density >= 0))
+    return "min_each_edge_density: must be finite and >= 0";
+  return {};
+}
+
+const char* WindowFitStatusName(WindowFitStatus status) {
+  switch (status) {
+    case WindowFitStatus::kFitted: return "fitted";
+    case WindowFitStatus::kLowContrast: return "low-contrast";
+    case WindowFitStatus::kTooSmall: return "too-small";
+    case WindowFitStatus::kUnbounded: return "unbounded";
+    case WindowFitStatus::kNoEdgeSupport: return "no-edge-support";
+  }
+  return "unknown";
+}
+
+WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
+                                  const WindowFitOptions& o, WindowFitWorkspace& ws,
+                                  const FeatureIntegral* features) {
+  if (image.empty() || image.type() != CV_8UC3)
+    throw std::invalid_argument("FitWindowToColourRegion: image must be non-empty CV_8UC3");
+  if (window.width <= 0 || window.height <= 0 ||
+      (window & cv::Rect(0, 0, image.cols, image.rows)) != window)
+    throw std::invalid_argument("FitWindowToColourRegion: window must be non-empty and inside the image");
+  WindowFit fit;
+  fit.rect = window;
+  double margin_factor = o.margin_factor;
+  int min_margin = o.min_margin_px;
+  const int tolerance2 = static_cast<int>(std::floor(o.tolerance * o.tolerance));
+  for (int growth = 0;; ++growth) {
+    const cv::Rect s = SearchRegion(window, margin_factor, min_margin, image.size());
+    // 2-3. Background colours and the seed.
+    std::array<Bgr, 8> ring;
+    const int ring_n = RingColours(image, s, ring);
+    int best2 = -1;
+    cv::Point seed = window.tl();
+    // At most ~8x8 candidates: a large window (HD) is sampled on a grid,
+    // its conspicuous colour covers many samples.
+    const int stride = std::max(1, std::max(window.width, window.height) / 8);
+    for (int y = window.y; y < window.y + window.height; y += stride) {
+      for (int x = window.x; x < window.x + window.width; x += stride) {
+        const Bgr c = At(image, x, y);
+        int nearest2 = 1 << 30;
+        for (int k = 0; k < ring_n; ++k) nearest2 = std::min(nearest2, Distance2(c, ring[k]));
+        if (nearest2 > best2) {
+          best2 = nearest2;
+          seed = {x, y};
+        }
+      }
+    }
+    fit.seed_contrast = std::sqrt(static_cast<double>(std::max(0, best2)));
+    if (fit.seed_contrast < o.min_seed_contrast) {
+      // Either nothing stands out, or S's border lies on the object itself
+      // (a piece of a large target): a larger S tells which.
+      if (o.grow_on_low_contrast && growth < o.max_growths) {
+        margin_factor *= o.growth_factor;
+        min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
+        continue;
+      }
+      fit.status = WindowFitStatus::kLowContrast;
+      fit.rect = window;
+      return fit;
+    }
+    // The reference colour: the mean of the seed's 3x3 neighbours (inside S)
+    // within tolerance of the seed - less noisy than the seed alone, and not
+    // pulled towards the background at a small object's rim.
+    Bgr ref;
+    {
+      const Bgr sc = At(image, seed.x, seed.y);
+      int n = 0, b = 0, g = 0, r = 0;
+      for (int y = std::max(s.y, seed.y - 1); y <= std::min(s.y + s.height - 1, seed.y + 1); ++y)
+        for (int x = std::max(s.x, seed.x - 1); x <= std::min(s.x + s.width - 1, seed.x + 1); ++x) {
+          const Bgr c = At(image, x, y);
+          if (Distance2(c, sc) > tolerance2) continue;
+          b += c.b;
+          g += c.g;
+          r += c.r;
+          ++n;
+        }
+      ref = {b / n, g / n, r / n};  // n >= 1: the seed itself
+    }
+    // 4. Fixed-range fill from the seed (the seed itself always joins, even
+    // when the reference differs from it by more than the tolerance).
+    // in_region is all zero between calls: only the marked entries are
+    // cleared afterwards (a region is usually a small part of S).
+    const size_t area = static_cast<size_t>(s.area());
+    if (ws.in_region.size() < area) ws.in_region.resize(area, 0);
+    ws.stack.clear();
+    ws.marked.clear();
+    const int sw = s.width, sh = s.height;
+    const auto local = [&](int x, int y) { return (y - s.y) * sw + (x - s.x); };
+    ws.in_region[local(seed.x, seed.y)] = 1;
+    ws.stack.push_back(local(seed.x, seed.y));
+    ws.marked.push_back(local(seed.x, seed.y));
+    // S's borders that are not the image's: reaching one means the region
+    // may go on beyond S (an image border bounds the object as well as S
+    // would). The fill stops there: the answer is a larger S or none.
+    const bool inner_left = s.x > 0, inner_top = s.y > 0;
+    const bool inner_right = s.x + sw < image.cols, inner_bottom = s.y + sh < image.rows;
+    int count = 0;
+    int bx0 = seed.x, by0 = seed.y, bx1 = seed.x, by1 = seed.y;
+    bool touches = false;
+    while (!ws.stack.empty()) {
+      const int i = ws.stack.back();
+      ws.stack.pop_back();
+      const int lx = i % sw, ly = i / sw;
+      ++count;
+      if ((lx == 0 && inner_left) || (ly == 0 && inner_top) || (lx == sw - 1 && inner_right) ||
+          (ly == sh - 1 && inner_bottom)) {
+        touches = true;
+        break;
+      }
+      const int x = lx + s.x, y = ly + s.y;
+      bx0 = std::min(bx0, x);
+      bx1 = std::max(bx1, x);
+      by0 = std::min(by0, y);
+      by1 = std::max(by1, y);
+      const auto visit = [&](int nx, int ny) {
+        const int j = ny * sw + nx;
+        if (ws.in_region[j]) return;
+        if (Distance2(At(image, nx + s.x, ny + s.y), ref) > tolerance2) return;
+        ws.in_region[j] = 1;
+        ws.stack.push_back(j);
+        ws.marked.push_back(j);
+      };
+      if (lx > 0) visit(lx - 1, ly);
+      if (lx + 1 < sw) visit(lx + 1, ly);
+      if (ly > 0) visit(lx, ly - 1);
+      if (ly + 1 < sh) visit(lx, ly + 1);
+    }
+    fit.region_px = count;
+    for (const int j : ws.marked) ws.in_region[j] = 0;
+    if (touches) {
+      if (growth < o.max_growths) {
+        margin_factor *= o.growth_factor;
+        min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
+        continue;
+      }
+      fit.status = WindowFitStatus::kUnbounded;
+      fit.rect = window;
+      return fit;
+    }
+    if (count < o.min_region_px) {
+      fit.status = WindowFitStatus::kTooSmall;
+      fit.rect = window;
+      return fit;
+    }
+    const cv::Rect fitted(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
+    if (features) {
+      // 6. The zoom's acceptance test on the fitted box (3.5).
+      const EdgeDensities e = ComputeEdgeDensities(*features, fitted, o.edge_band_px,
+                                                   /*find_detached=*/false);
+      bool ok = e.collective >= o.min_edge_density;
+      for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
+      if (!ok) {
+        fit.status = WindowFitStatus::kNoEdgeSupport;
+        fit.rect = window;
+        return fit;
+      }
+    }
+    fit.status = WindowFitStatus::kFitted;
+    fit.rect = fitted;
+    fit.colour = cv::Vec3b(static_cast<uint8_t>(ref.b), static_cast<uint8_t>(ref.g),
+                           static_cast<uint8_t>(ref.r));
+    return fit;
+  }
+}
+
+void FitWindowsToColourRegions(const cv::Mat& image, std::span<cv::Rect> windows,
+                               const WindowFitOptions& options, std::vector<WindowFit>& fits,
+                               WindowFitWorkspace& workspace, const FeatureIntegral* features) {
+  if (const std::string e = options.Check(); !e.empty())
+    throw std::invalid_argument("FitWindowsToColourRegions: " + e);
+  fits.clear();
+  for (cv::Rect& w : windows) {
+    const WindowFit f = FitWindowToColourRegion(image, w, options, workspace, features);
+    w = f.rect;
+    fits.push_back(f);
+  }
+}
+
+}  // namespace raven

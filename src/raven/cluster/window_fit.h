@@ -1,0 +1,139 @@
+// Colour window fitting: beyond the thesis, a step between histogram zooming
+// (3.5) and feature group correspondence (3.6) that fits each zoom window to
+// the object it lies on.
+//
+// Why: zoom windows are at most bin-sized (3.5), 6 px at 160x120, while the
+// targets of the `raven` drive are 3-20 px. A window on a far sign holds the
+// sign and the clutter around it, whose band (3.6) then matches the
+// clutter's disparity; a window on a near sign holds a piece of it, whose
+// size is then a piece's (the dimensional errors of 4.5.1). The thesis's own
+// remedies (union, keep-largest, fusing by range) grow windows over
+// neighbouring clutter as readily as over the rest of the object. Targets
+// worth a driver's attention are conspicuous by colour (road signs are
+// designed to be), so the object's extent is the connected region of the
+// object's colour around the window:
+//
+//  1. Search region S: the window grown by margin_factor times its larger
+//     side on every side (at least min_margin_px), clipped to the image.
+//  2. Background colours: the mean colours of the eight half-sides of S's
+//     border ring (the clutter around an object differs from side to side:
+//     sky above, road below).
+//  3. Seed: the pixel of the window whose colour is farthest (eq. 3-1) from
+//     the nearest background colour: the window's most conspicuous colour
+//     (windows over 15 px sampled on an 8x8-ish grid).
+//     Below min_seed_contrast nothing stands out - or S's border lies on the
+//     object itself (a piece of a large target): with grow_on_low_contrast
+//     S is grown as in step 5 to tell which. At the largest S the window is
+//     left as the zoom made it.
+//  4. Region growing from the seed (4-connected, inside S): a pixel joins
+//     when its colour is within tolerance of the reference colour (the mean
+//     of the seed's 3x3 neighbourhood, so that sensor noise does not pick
+//     the reference) - a fixed-range fill, which does not creep along
+//     gradients as a neighbour-to-neighbour fill does.
+//  5. The fitted window is the region's bounding box, when the region has at
+//     least min_region_px pixels and does not reach S's border (an object
+//     larger than S: S is grown by growth_factor, up to max_growths times,
+//     and the fill repeated). Otherwise the window stays as the zoom made it.
+//  6. Given the feature points (the zoom's FeatureIntegral), the fitted
+//     window must pass the zoom's own acceptance test (3.5): collective edge
+//     density and each edge's floor. A region that filled a stretch of road,
+//     sky or lawn has no contrast features along some of its edges: the
+//     window then stays as the zoom made it.
+// (Measured and left out: unioning fitted windows of one colour that touch,
+// for a sign face cut into pieces by its own figure - on the `raven` drives
+// it lowered the confidence of detection from 0.864 to 0.801, joining signs
+// to clutter of their colour.)
+//
+// Pure function of the image and the window; allocation-free once the
+// workspace has grown to the largest search region.
+#pragma once
+
+#include <cstdint>
+#include <span>
+#include <string>
+#include <vector>
+
+#include <opencv2/core.hpp>
+
+#include "raven/cluster/feature_integral.h"
+
+namespace raven {
+
+struct WindowFitOptions {
+  // Search region margin per side, as a multiple of the window's larger
+  // side. 1.5: a bin-sized piece of a target three bins wide reaches the
+  // target's far edge from any piece.
+  double margin_factor = 1.5;
+  int min_margin_px = 2;
+  // When the region reaches S's border (or, with grow_on_low_contrast, the
+  // seed contrast is low), S's margin is multiplied by this and the fit
+  // repeated, at most max_growths times.
+  double growth_factor = 2.0;
+  int max_growths = 1;
+  // Off by default: on the `raven` drives (seeds 1-3) it left the
+  // confidence of detection as it was at 1.3x the pipeline's time (the
+  // targets there are at most a few bins wide).
+  bool grow_on_low_contrast = false;
+  // Largest colour distance (eq. 3-1, 8-bit units) from the reference colour
+  // for a pixel to join. Sensor noise of 3 levels per channel gives
+  // distances ~5-10, the weathering of a sign face ~10-20; the anti-aliased
+  // rim of a sign is half way to the background. Measured on three `raven`
+  // drives (seeds 1-3, 160x120, `raven eval`, mean confidence over
+  // normalized distance 5-40; median width / height errors): without
+  // fitting 0.821, 37 % / 32 %; tolerance 30: 0.867, 24 % / 33 %; 34:
+  // 0.863, 23 % / 27 %; 38: 0.854, 22 % / 32 %; 45: 0.852, 20 % / 27 %, with
+  // more phantoms (2.2 per frame against 1.8: regions spill into clutter of
+  // a similar hue).
+  double tolerance = 34.0;
+  // Smallest seed contrast against the nearest background colour, 8-bit
+  // units: below it the window is not on a conspicuous object. On the
+  // drives above: confidence 0.855 with 40, 0.863 with 30 and with 22.
+  double min_seed_contrast = 30.0;
+  // Smallest region, pixels.
+  int min_region_px = 4;
+  // Step 6 (with features): edge band and densities as in
+  // HistogramZoomOptions (the pipeline copies the zoom's).
+  int edge_band_px = 2;
+  double min_edge_density = 0.5;
+  double min_each_edge_density = 0.25;
+  std::string Check() const;
+};
+
+enum class WindowFitStatus : uint8_t {
+  kFitted,        // the window is the colour region's bounding box
+  kLowContrast,   // no pixel of the window stands out from its surroundings
+  kTooSmall,      // the region had fewer than min_region_px pixels
+  kUnbounded,     // the region reached the search border at the largest S
+  kNoEdgeSupport, // the region's box fails the zoom's edge-density test
+};
+const char* WindowFitStatusName(WindowFitStatus status);
+
+struct WindowFit {
+  cv::Rect rect;                 // the fitted window (the input when not kFitted)
+  WindowFitStatus status = WindowFitStatus::kLowContrast;
+  int region_px = 0;             // pixels in the colour region (kUnbounded: up to where the fill stopped)
+  double seed_contrast = 0;      // the seed's distance to the nearest background colour
+  cv::Vec3b colour;              // kFitted: the region's reference colour (BGR)
+};
+
+struct WindowFitWorkspace {
+  std::vector<uint8_t> in_region;  // S-sized flags, all zero between calls
+  std::vector<int> stack;          // fill stack (S-local indices)
+  std::vector<int> marked;         // the flags set by the current fill
+};
+
+// image: CV_8UC3 (the right image the windows are on); window: inside the
+// image, non-empty. features: the image's feature points (step 6), or null
+// to skip the edge test. Throws std::invalid_argument otherwise.
+WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
+                                  const WindowFitOptions& options, WindowFitWorkspace& workspace,
+                                  const FeatureIntegral* features = nullptr);
+
+// All windows in place (rects replaced where fitted); `fits` gets one entry
+// per window. Allocation-free once the vectors have capacity.
+void FitWindowsToColourRegions(const cv::Mat& image, std::span<cv::Rect> windows,
+                               const WindowFitOptions& options, std::vector<WindowFit>& fits,
+                               WindowFitWorkspace& workspace,
+                               const FeatureIntegral* features = nullptr);
+
+}  // namespace raven

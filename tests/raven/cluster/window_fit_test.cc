@@ -1,0 +1,228 @@
+// Colour window fitting (window_fit.h) on images with known answers: a
+// sign-coloured disc or square on textured clutter, from windows that hold a
+// piece of it or the target and its surroundings.
+#include "raven/cluster/window_fit.h"
+
+#include <gtest/gtest.h>
+
+#include <random>
+#include <vector>
+
+#include <opencv2/imgproc.hpp>
+
+#include "raven/cluster/feature_integral.h"
+
+namespace raven {
+namespace {
+
+// Green-brown clutter (a tree crown): per-pixel noise of +-12 levels about
+// a dark green, with a few darker blotches.
+cv::Mat Clutter(cv::Size size, uint32_t seed) {
+  cv::Mat img(size, CV_8UC3);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> noise(-12, 12);
+  for (int y = 0; y < size.height; ++y)
+    for (int x = 0; x < size.width; ++x)
+      img.at<cv::Vec3b>(y, x) = cv::Vec3b(cv::saturate_cast<uint8_t>(40 + noise(rng)),
+                                          cv::saturate_cast<uint8_t>(90 + noise(rng)),
+                                          cv::saturate_cast<uint8_t>(50 + noise(rng)));
+  return img;
+}
+
+// Features on the outline of `box` (what the contrast classifier gives a
+// sharp-edged target): every pixel of its one-pixel border.
+std::vector<cv::Point> Outline(const cv::Rect& box) {
+  std::vector<cv::Point> points;
+  for (int x = box.x; x < box.x + box.width; ++x) {
+    points.emplace_back(x, box.y);
+    points.emplace_back(x, box.y + box.height - 1);
+  }
+  for (int y = box.y + 1; y < box.y + box.height - 1; ++y) {
+    points.emplace_back(box.x, y);
+    points.emplace_back(box.x + box.width - 1, y);
+  }
+  return points;
+}
+
+const cv::Scalar kSignRed(40, 40, 200);
+
+TEST(WindowFit, APieceOfASquareSignGrowsToTheWholeSign) {
+  cv::Mat img = Clutter({80, 60}, 1);
+  const cv::Rect sign(30, 20, 12, 12);
+  cv::rectangle(img, sign, kSignRed, cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  o.grow_on_low_contrast = true;  // the first ring lies half on the sign
+  // A bin-sized window on the sign's top-left corner, half on the clutter.
+  const WindowFit f = FitWindowToColourRegion(img, cv::Rect(27, 17, 6, 6), o, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, sign);
+  EXPECT_EQ(f.region_px, sign.area());
+  EXPECT_GT(f.seed_contrast, o.min_seed_contrast);
+}
+
+TEST(WindowFit, AWindowLargerThanAFarSignShrinksToIt) {
+  cv::Mat img = Clutter({80, 60}, 2);
+  const cv::Point centre(40, 30);
+  cv::circle(img, centre, 2, kSignRed, cv::FILLED);  // a 5x5 disc
+  WindowFitWorkspace ws;
+  const WindowFit f = FitWindowToColourRegion(img, cv::Rect(37, 26, 6, 6), {}, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, cv::Rect(38, 28, 5, 5));
+}
+
+TEST(WindowFit, ATargetLargerThanTheSearchRegionGrowsIt) {
+  cv::Mat img = Clutter({160, 120}, 3);
+  const cv::Rect sign(40, 30, 40, 30);
+  cv::rectangle(img, sign, kSignRed, cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  // 4x4 window: S reaches 6 px beyond it, then 12 after one growth - all
+  // on the sign, whose colour is then the "background": not enough for a
+  // 40x30 sign from its middle.
+  const cv::Rect window(58, 43, 4, 4);
+  WindowFit f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kLowContrast);  // by default, no growth for that
+  EXPECT_EQ(f.rect, window);
+  o.grow_on_low_contrast = true;
+  o.max_growths = 1;
+  f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kLowContrast);
+  EXPECT_EQ(f.rect, window);  // left as the zoom made it
+  o.max_growths = 3;          // 6 -> 12 -> 24 px: beyond the whole sign
+  f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, sign);
+}
+
+TEST(WindowFit, ARegionThatOutgrowsTheLargestSearchRegionIsUnbounded) {
+  // A red band across the image behind a small window: the ring's top and
+  // bottom are clutter (the seed stands out), its sides red (the fill runs
+  // out of S).
+  cv::Mat img = Clutter({160, 60}, 11);
+  cv::rectangle(img, cv::Rect(0, 26, 160, 8), kSignRed, cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  o.max_growths = 1;
+  const cv::Rect window(70, 27, 6, 6);
+  const WindowFit f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kUnbounded) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, window);
+}
+
+TEST(WindowFit, AnObjectCutByTheImageBorderIsBoundedByIt) {
+  cv::Mat img = Clutter({80, 60}, 4);
+  const cv::Rect sign(0, 10, 8, 10);  // cut by the left border
+  cv::rectangle(img, sign, kSignRed, cv::FILLED);
+  WindowFitWorkspace ws;
+  const WindowFit f = FitWindowToColourRegion(img, cv::Rect(0, 12, 6, 6), {}, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, sign);
+}
+
+TEST(WindowFit, NothingConspicuousLeavesTheWindowAlone) {
+  const cv::Mat img = Clutter({80, 60}, 5);
+  WindowFitWorkspace ws;
+  const cv::Rect window(30, 20, 6, 6);
+  const WindowFit f = FitWindowToColourRegion(img, window, {}, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kLowContrast);
+  EXPECT_EQ(f.rect, window);
+  EXPECT_LT(f.seed_contrast, WindowFitOptions{}.min_seed_contrast);
+}
+
+TEST(WindowFit, ARegionOfThreePixelsIsTooSmall) {
+  // A three-pixel white line (a hot spot): fewer than min_region_px = 4.
+  cv::Mat img = Clutter({80, 60}, 6);
+  for (int y = 29; y <= 31; ++y) img.at<cv::Vec3b>(y, 40) = cv::Vec3b(255, 255, 255);
+  WindowFitWorkspace ws;
+  const cv::Rect window(38, 28, 6, 6);
+  const WindowFit f = FitWindowToColourRegion(img, window, {}, ws);
+  EXPECT_EQ(f.status, WindowFitStatus::kTooSmall);
+  EXPECT_EQ(f.rect, window);
+  EXPECT_EQ(f.region_px, 3);
+}
+
+TEST(WindowFit, TheZoomsEdgeTestRejectsARegionWithoutContrastAlongItsEdges) {
+  cv::Mat img = Clutter({80, 60}, 7);
+  const cv::Rect sign(30, 20, 12, 12);
+  cv::rectangle(img, sign, kSignRed, cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  o.grow_on_low_contrast = true;
+  const cv::Rect window(27, 17, 6, 6);
+  // Features along the sign's outline: the fit stands.
+  FeatureIntegral outline;
+  outline.Build(Outline(sign), img.size());
+  WindowFit f = FitWindowToColourRegion(img, window, o, ws, &outline);
+  EXPECT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, sign);
+  // Features only on its left edge (a region that spilled over lawn, say):
+  // the window stays as the zoom made it.
+  std::vector<cv::Point> left_only;
+  for (int y = sign.y; y < sign.y + sign.height; ++y) left_only.emplace_back(sign.x, y);
+  FeatureIntegral partial;
+  partial.Build(left_only, img.size());
+  f = FitWindowToColourRegion(img, window, o, ws, &partial);
+  EXPECT_EQ(f.status, WindowFitStatus::kNoEdgeSupport);
+  EXPECT_EQ(f.rect, window);
+}
+
+TEST(WindowFit, ATightToleranceStopsAtTheSignsRim) {
+  // A red face with a darker rim two levels of 25 apart per channel: the
+  // default tolerance takes both, a tight one the face alone.
+  cv::Mat img = Clutter({80, 60}, 8);
+  cv::rectangle(img, cv::Rect(28, 18, 16, 16), cv::Scalar(40, 40, 160), cv::FILLED);
+  cv::rectangle(img, cv::Rect(30, 20, 12, 12), cv::Scalar(40, 40, 200), cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  o.tolerance = 45;
+  WindowFit f = FitWindowToColourRegion(img, cv::Rect(33, 23, 6, 6), o, ws);
+  EXPECT_EQ(f.rect, cv::Rect(28, 18, 16, 16));
+  o.tolerance = 20;
+  f = FitWindowToColourRegion(img, cv::Rect(33, 23, 6, 6), o, ws);
+  EXPECT_EQ(f.rect, cv::Rect(30, 20, 12, 12));
+}
+
+TEST(WindowFit, AllWindowsAreFittedInPlace) {
+  cv::Mat img = Clutter({80, 60}, 9);
+  const cv::Rect a(10, 10, 8, 8), b(50, 30, 10, 6);
+  cv::rectangle(img, a, kSignRed, cv::FILLED);
+  cv::rectangle(img, b, cv::Scalar(0, 220, 240), cv::FILLED);  // yellow
+  std::vector<cv::Rect> windows = {cv::Rect(8, 8, 6, 6), cv::Rect(30, 40, 6, 6),
+                                   cv::Rect(52, 31, 6, 4)};
+  std::vector<WindowFit> fits;
+  WindowFitWorkspace ws;
+  FitWindowsToColourRegions(img, windows, {}, fits, ws);
+  ASSERT_EQ(fits.size(), 3u);
+  EXPECT_EQ(windows[0], a);
+  EXPECT_EQ(windows[1], cv::Rect(30, 40, 6, 6));  // clutter only
+  EXPECT_EQ(fits[1].status, WindowFitStatus::kLowContrast);
+  EXPECT_EQ(windows[2], b);
+}
+
+TEST(WindowFit, BadInputsAndOptionsAreRefused) {
+  const cv::Mat img = Clutter({40, 30}, 10);
+  WindowFitWorkspace ws;
+  EXPECT_THROW(FitWindowToColourRegion(cv::Mat(), cv::Rect(0, 0, 4, 4), {}, ws),
+               std::invalid_argument);
+  cv::Mat gray(30, 40, CV_8UC1, cv::Scalar(0));
+  EXPECT_THROW(FitWindowToColourRegion(gray, cv::Rect(0, 0, 4, 4), {}, ws), std::invalid_argument);
+  EXPECT_THROW(FitWindowToColourRegion(img, cv::Rect(38, 0, 4, 4), {}, ws), std::invalid_argument);
+  EXPECT_THROW(FitWindowToColourRegion(img, cv::Rect(1, 1, 0, 4), {}, ws), std::invalid_argument);
+  WindowFitOptions o;
+  EXPECT_TRUE(o.Check().empty());
+  o.tolerance = 0;
+  EXPECT_NE(o.Check().find("tolerance"), std::string::npos);
+  o = {};
+  o.growth_factor = 0.5;
+  EXPECT_NE(o.Check().find("growth_factor"), std::string::npos);
+  o = {};
+  o.min_region_px = 0;
+  EXPECT_NE(o.Check().find("min_region_px"), std::string::npos);
+  std::vector<cv::Rect> windows = {cv::Rect(0, 0, 4, 4)};
+  std::vector<WindowFit> fits;
+  EXPECT_THROW(FitWindowsToColourRegions(img, windows, o, fits, ws), std::invalid_argument);
+}
+
+}  // namespace
+}  // namespace raven
