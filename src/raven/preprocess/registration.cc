@@ -220,9 +220,9 @@ std::string RegistrationOptions::Check() const {
   return {};
 }
 
-RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
-                                          const RegistrationOptions& options,
-                                          RegistrationWorkspace& ws) {
+void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
+                          const RegistrationOptions& options, RegistrationWorkspace& ws,
+                          RegistrationEstimate& est) {
   CheckPair(left, right);
   if (const std::string e = options.Check(); !e.empty())
     throw std::invalid_argument("RegistrationOptions." + e);
@@ -327,10 +327,14 @@ RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& ri
     fit = FitLine(ws.strips, centre);
   }
 
-  RegistrationEstimate est;
+  // A fresh estimate that keeps its strips' capacity (no allocation per
+  // frame in the Registrar).
+  std::vector<StripShift> strips_buffer = std::move(est.strips);
+  est = RegistrationEstimate{};
+  est.strips = std::move(strips_buffer);
   est.strips.assign(ws.strips.begin(), ws.strips.end());
   est.strips_used = fit.used;
-  if (fit.used < 2) return est;  // no usable estimate: confidence 0
+  if (fit.used < 2) return;  // no usable estimate: confidence 0
   // How much structure the pair has to register on: the weakest strip
   // that entered the fit (texture, depth and uniqueness of its minimum).
   double weakest = 1.0;
@@ -392,6 +396,13 @@ RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& ri
     est.shift_px = 0;
     est.roll_deg = 0;
   }
+}
+
+RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
+                                          const RegistrationOptions& options,
+                                          RegistrationWorkspace& ws) {
+  RegistrationEstimate est;
+  EstimateRegistration(left, right, options, ws, est);
   return est;
 }
 
@@ -414,9 +425,54 @@ cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size,
 void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned,
                        cv::Mat& aligned) {
   if (left.empty()) throw std::invalid_argument("WarpLeftToAligned: empty image");
+  if (left.depth() != CV_8U || left.channels() > 4)
+    throw std::invalid_argument("WarpLeftToAligned: image must be 8-bit with 1 to 4 channels");
+  if (aligned.data == left.data) throw std::invalid_argument("WarpLeftToAligned: in-place warp");
+  // By hand rather than cv::warpAffine, which allocates its tile buffers on
+  // every call (the pipeline allocates nothing per frame once warm): the
+  // affine map of cv::WARP_INVERSE_MAP, bilinear with 1/256-pixel weights,
+  // each tap clamped to the image (cv::BORDER_REPLICATE).
   aligned.create(left.size(), left.type());
-  cv::warpAffine(left, aligned, cv::Mat(left_from_aligned), left.size(),
-                 cv::INTER_LINEAR | cv::WARP_INVERSE_MAP, cv::BORDER_REPLICATE);
+  const int w = left.cols, h = left.rows, cn = left.channels();
+  const cv::Matx23d& m = left_from_aligned;
+  // Source coordinates in 16.16 fixed point, stepped along the row: over
+  // 8192 columns the rounding of the step adds < 0.07 px.
+  constexpr double kOne = 65536.0;
+  const int64_t dx_x = std::llround(m(0, 0) * kOne), dy_x = std::llround(m(1, 0) * kOne);
+  const auto tap = [](int64_t v, int n) {
+    return static_cast<int>(std::clamp<int64_t>(v, 0, n - 1));
+  };
+  const size_t step = left.step[0];
+  for (int y = 0; y < h; ++y) {
+    uint8_t* out = aligned.ptr<uint8_t>(y);
+    int64_t fx = std::llround((m(0, 1) * y + m(0, 2)) * kOne);
+    int64_t fy = std::llround((m(1, 1) * y + m(1, 2)) * kOne);
+    for (int x = 0; x < w; ++x, fx += dx_x, fy += dy_x) {
+      const int64_t ix = fx >> 16, iy = fy >> 16;  // floor
+      const int ax = static_cast<int>((fx >> 8) & 255), ay = static_cast<int>((fy >> 8) & 255);
+      const int w00 = (256 - ax) * (256 - ay), w01 = ax * (256 - ay);
+      const int w10 = (256 - ax) * ay, w11 = ax * ay;
+      uint8_t* o = out + x * cn;
+      if (cn == 3 && ix >= 0 && iy >= 0 && ix + 1 < w && iy + 1 < h) {
+        // Inside: no clamping, the three channels unrolled.
+        const uint8_t* p0 = left.data + static_cast<size_t>(iy) * step + static_cast<size_t>(ix) * 3;
+        const uint8_t* p1 = p0 + step;
+        o[0] = static_cast<uint8_t>((p0[0] * w00 + p0[3] * w01 + p1[0] * w10 + p1[3] * w11 + 32768) >> 16);
+        o[1] = static_cast<uint8_t>((p0[1] * w00 + p0[4] * w01 + p1[1] * w10 + p1[4] * w11 + 32768) >> 16);
+        o[2] = static_cast<uint8_t>((p0[2] * w00 + p0[5] * w01 + p1[2] * w10 + p1[5] * w11 + 32768) >> 16);
+        continue;
+      }
+      const int x0 = tap(ix, w), x1 = tap(ix + 1, w);
+      const int y0 = tap(iy, h), y1 = tap(iy + 1, h);
+      const uint8_t* p00 = left.ptr<uint8_t>(y0) + x0 * cn;
+      const uint8_t* p01 = left.ptr<uint8_t>(y0) + x1 * cn;
+      const uint8_t* p10 = left.ptr<uint8_t>(y1) + x0 * cn;
+      const uint8_t* p11 = left.ptr<uint8_t>(y1) + x1 * cn;
+      for (int c = 0; c < cn; ++c)
+        o[c] = static_cast<uint8_t>(
+            (p00[c] * w00 + p01[c] * w01 + p10[c] * w10 + p11[c] * w11 + 32768) >> 16);
+    }
+  }
 }
 
 std::string RegistrarOptions::Check() const {
@@ -447,7 +503,7 @@ const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& r
     return state_;
   }
   since_estimate_ = 0;
-  state_.frame = EstimateRegistration(left, right, options_.estimate, workspace_);
+  EstimateRegistration(left, right, options_.estimate, workspace_, state_.frame);
   const RegistrationEstimate& e = state_.frame;
   state_.held = e.confidence < options_.min_confidence || !e.valid();
   if (state_.held) return state_;

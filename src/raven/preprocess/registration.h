@@ -170,6 +170,11 @@ struct RegistrationWorkspace {
 RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
                                           const RegistrationOptions& options,
                                           RegistrationWorkspace& workspace);
+// The same into `estimate`, whose buffers are reused (allocation-free once
+// warm, as the Registrar runs it).
+void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
+                          const RegistrationOptions& options, RegistrationWorkspace& workspace,
+                          RegistrationEstimate& estimate);
 // Convenience overload with its own workspace.
 RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
                                           const RegistrationOptions& options = {});

@@ -8,6 +8,8 @@
 #include <string>
 
 #include <gtest/gtest.h>
+
+#include <tuple>
 #include <opencv2/imgproc.hpp>
 
 #include "raven/sim/scenario.h"
@@ -180,7 +182,7 @@ TEST(Registration, WarpAndMappedBandAgree) {
   HorizontalColourBandMapped(pair.left, window, m, mapped);
   HorizontalColourBand(aligned, window, warped);
   ASSERT_EQ(mapped.size(), warped.size());
-  // cv::warpAffine interpolates with 1/32-pixel fixed-point weights and
+  // WarpLeftToAligned interpolates with 1/256-pixel fixed-point weights and
   // rounds to 8 bits: within a level or so of the exact bilinear read.
   double mean_abs = 0;
   for (int i = 0; i < mapped.size(); ++i) {
@@ -190,6 +192,45 @@ TEST(Registration, WarpAndMappedBandAgree) {
     mean_abs += std::abs(mapped.g[i] - warped.g[i]);
   }
   EXPECT_LT(mean_abs / mapped.size(), 0.3);
+}
+
+// The hand-written warp against OpenCV's (the reference it replaces to
+// avoid cv::warpAffine's per-call allocations), on a random image of an
+// awkward size: shifts, rolls and a disparity offset, including maps that
+// reach past the border (replicated).
+TEST(Registration, WarpMatchesOpenCvsWarpAffine) {
+  cv::Mat left(37, 53, CV_8UC3);
+  cv::randu(left, cv::Scalar::all(0), cv::Scalar::all(256));
+  cv::GaussianBlur(left, left, cv::Size(3, 3), 0.8);  // some spatial coherence
+  for (const auto& [shift, roll, offset] :
+       {std::tuple{0.0, 0.0, 0.0}, std::tuple{-3.5, 1.7, 0.0}, std::tuple{2.25, -3.0, 0.6},
+        std::tuple{9.7, 2.5, -1.3}}) {
+    const cv::Matx23d m = LeftFromAligned(shift, roll, left.size(), offset);
+    cv::Mat ours, reference;
+    WarpLeftToAligned(left, m, ours);
+    cv::warpAffine(left, reference, cv::Mat(m), left.size(), cv::INTER_LINEAR | cv::WARP_INVERSE_MAP,
+                   cv::BORDER_REPLICATE);
+    cv::Mat diff;
+    cv::absdiff(ours, reference, diff);
+    double worst = 0;
+    cv::minMaxLoc(diff.reshape(1), nullptr, &worst);
+    // OpenCV quantises the map to 1/32 px, this warp to 1/256 px.
+    EXPECT_LE(worst, 6) << shift << " " << roll;
+    EXPECT_LT(cv::mean(diff.reshape(1))[0], 0.6) << shift << " " << roll;
+  }
+  // The identity leaves the image as it is.
+  cv::Mat same;
+  WarpLeftToAligned(left, LeftFromAligned(0, 0, left.size()), same);
+  EXPECT_EQ(cv::norm(same, left, cv::NORM_INF), 0);
+  // A one-channel image, and a buffer reused at the same size.
+  cv::Mat gray(20, 30, CV_8UC1, cv::Scalar(7)), out(20, 30, CV_8UC1);
+  const uchar* buffer = out.data;
+  WarpLeftToAligned(gray, LeftFromAligned(1.5, 0.5, gray.size()), out);
+  EXPECT_EQ(out.data, buffer);
+  EXPECT_EQ(cv::norm(out, gray, cv::NORM_INF), 0);  // a flat image stays flat
+  cv::Mat f32(10, 10, CV_32FC1);
+  EXPECT_THROW(WarpLeftToAligned(f32, LeftFromAligned(0, 0, f32.size()), out), std::invalid_argument);
+  EXPECT_THROW(WarpLeftToAligned(cv::Mat(), LeftFromAligned(0, 0, {10, 10}), out), std::invalid_argument);
 }
 
 TEST(Registration, IdentityMappedBandIsTheBand) {
