@@ -75,6 +75,8 @@ std::string WindowFitOptions::Check() const {
     return "tolerance: must be in (0, 450]";
   if (!(std::isfinite(min_seed_contrast) && min_seed_contrast >= 0 && min_seed_contrast <= 450))
     return "min_seed_contrast: must be in [0, 450]";
+  if (!(std::isfinite(foreground_contrast) && foreground_contrast > 0 && foreground_contrast <= 450))
+    return "foreground_contrast: must be in (0, 450]";
   if (min_region_px < 1) return "min_region_px: must be >= 1";
   if (edge_band_px < 1) return "edge_band_px: must be >= 1";
   if (!(std::isfinite(min_edge_density) && min_edge_density >= 0))
@@ -160,90 +162,111 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
         }
       ref = {b / n, g / n, r / n};  // n >= 1: the seed itself
     }
-    // 4. Fixed-range fill from the seed (the seed itself always joins, even
-    // when the reference differs from it by more than the tolerance).
-    // in_region is all zero between calls: only the marked entries are
-    // cleared afterwards (a region is usually a small part of S).
-    const size_t area = static_cast<size_t>(s.area());
-    if (ws.in_region.size() < area) ws.in_region.resize(area, 0);
-    ws.stack.clear();
-    ws.marked.clear();
-    const int sw = s.width, sh = s.height;
-    const auto local = [&](int x, int y) { return (y - s.y) * sw + (x - s.x); };
-    ws.in_region[local(seed.x, seed.y)] = 1;
-    ws.stack.push_back(local(seed.x, seed.y));
-    ws.marked.push_back(local(seed.x, seed.y));
-    // S's borders that are not the image's: reaching one means the region
-    // may go on beyond S (an image border bounds the object as well as S
-    // would). The fill stops there: the answer is a larger S or none.
-    const bool inner_left = s.x > 0, inner_top = s.y > 0;
-    const bool inner_right = s.x + sw < image.cols, inner_bottom = s.y + sh < image.rows;
-    int count = 0;
-    int bx0 = seed.x, by0 = seed.y, bx1 = seed.x, by1 = seed.y;
-    bool touches = false;
-    while (!ws.stack.empty()) {
-      const int i = ws.stack.back();
-      ws.stack.pop_back();
-      const int lx = i % sw, ly = i / sw;
-      ++count;
-      if ((lx == 0 && inner_left) || (ly == 0 && inner_top) || (lx == sw - 1 && inner_right) ||
-          (ly == sh - 1 && inner_bottom)) {
-        touches = true;
-        break;
+    // 4-6: the hybrid fill first (join_foreground), then the plain one.
+    const int foreground2 = static_cast<int>(std::floor(o.foreground_contrast * o.foreground_contrast));
+    bool grow = false;
+    for (int pass = o.join_foreground ? 0 : 1; pass < 2; ++pass) {
+      const bool hybrid = pass == 0;
+      // 4. Fixed-range fill from the seed (the seed itself always joins, even
+      // when the reference differs from it by more than the tolerance).
+      // in_region is all zero between calls: only the marked entries are
+      // cleared afterwards (a region is usually a small part of S).
+      const size_t area = static_cast<size_t>(s.area());
+      if (ws.in_region.size() < area) ws.in_region.resize(area, 0);
+      ws.stack.clear();
+      ws.marked.clear();
+      const int sw = s.width, sh = s.height;
+      const auto local = [&](int x, int y) { return (y - s.y) * sw + (x - s.x); };
+      ws.in_region[local(seed.x, seed.y)] = 1;
+      ws.stack.push_back(local(seed.x, seed.y));
+      ws.marked.push_back(local(seed.x, seed.y));
+      // S's borders that are not the image's: reaching one means the region
+      // may go on beyond S (an image border bounds the object as well as S
+      // would). The fill stops there: the answer is a larger S or none.
+      const bool inner_left = s.x > 0, inner_top = s.y > 0;
+      const bool inner_right = s.x + sw < image.cols, inner_bottom = s.y + sh < image.rows;
+      int count = 0;
+      int bx0 = seed.x, by0 = seed.y, bx1 = seed.x, by1 = seed.y;
+      bool touches = false;
+      while (!ws.stack.empty()) {
+        const int i = ws.stack.back();
+        ws.stack.pop_back();
+        const int lx = i % sw, ly = i / sw;
+        ++count;
+        if ((lx == 0 && inner_left) || (ly == 0 && inner_top) || (lx == sw - 1 && inner_right) ||
+            (ly == sh - 1 && inner_bottom)) {
+          touches = true;
+          break;
+        }
+        const int x = lx + s.x, y = ly + s.y;
+        bx0 = std::min(bx0, x);
+        bx1 = std::max(bx1, x);
+        by0 = std::min(by0, y);
+        by1 = std::max(by1, y);
+        const auto visit = [&](int nx, int ny) {
+          const int j = ny * sw + nx;
+          if (ws.in_region[j]) return;
+          const Bgr c = At(image, nx + s.x, ny + s.y);
+          if (Distance2(c, ref) > tolerance2) {
+            if (!hybrid) return;
+            // Hybrid fill: anything unlike every background colour joins too
+            // (a sign's figure inside its face).
+            for (int k = 0; k < ring_n; ++k)
+              if (Distance2(c, ring[k]) <= foreground2) return;
+          }
+          ws.in_region[j] = 1;
+          ws.stack.push_back(j);
+          ws.marked.push_back(j);
+        };
+        if (lx > 0) visit(lx - 1, ly);
+        if (lx + 1 < sw) visit(lx + 1, ly);
+        if (ly > 0) visit(lx, ly - 1);
+        if (ly + 1 < sh) visit(lx, ly + 1);
       }
-      const int x = lx + s.x, y = ly + s.y;
-      bx0 = std::min(bx0, x);
-      bx1 = std::max(bx1, x);
-      by0 = std::min(by0, y);
-      by1 = std::max(by1, y);
-      const auto visit = [&](int nx, int ny) {
-        const int j = ny * sw + nx;
-        if (ws.in_region[j]) return;
-        if (Distance2(At(image, nx + s.x, ny + s.y), ref) > tolerance2) return;
-        ws.in_region[j] = 1;
-        ws.stack.push_back(j);
-        ws.marked.push_back(j);
-      };
-      if (lx > 0) visit(lx - 1, ly);
-      if (lx + 1 < sw) visit(lx + 1, ly);
-      if (ly > 0) visit(lx, ly - 1);
-      if (ly + 1 < sh) visit(lx, ly + 1);
-    }
-    fit.region_px = count;
-    for (const int j : ws.marked) ws.in_region[j] = 0;
-    if (touches) {
-      if (growth < o.max_growths) {
-        margin_factor *= o.growth_factor;
-        min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
-        continue;
-      }
-      fit.status = WindowFitStatus::kUnbounded;
-      fit.rect = window;
-      return fit;
-    }
-    if (count < o.min_region_px) {
-      fit.status = WindowFitStatus::kTooSmall;
-      fit.rect = window;
-      return fit;
-    }
-    const cv::Rect fitted(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
-    if (features) {
-      // 6. The zoom's acceptance test on the fitted box (3.5).
-      const EdgeDensities e = ComputeEdgeDensities(*features, fitted, o.edge_band_px,
-                                                   /*find_detached=*/false);
-      bool ok = e.collective >= o.min_edge_density;
-      for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
-      if (!ok) {
-        fit.status = WindowFitStatus::kNoEdgeSupport;
+      fit.region_px = count;
+      for (const int j : ws.marked) ws.in_region[j] = 0;
+      if (touches && hybrid) continue;  // the plain fill next
+      if (touches) {
+        if (growth < o.max_growths) {
+          grow = true;
+          break;
+        }
+        fit.status = WindowFitStatus::kUnbounded;
         fit.rect = window;
         return fit;
       }
+      if (count < o.min_region_px && hybrid) continue;
+      if (count < o.min_region_px) {
+        fit.status = WindowFitStatus::kTooSmall;
+        fit.rect = window;
+        return fit;
+      }
+      const cv::Rect fitted(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
+      if (features) {
+        // 6. The zoom's acceptance test on the fitted box (3.5).
+        const EdgeDensities e = ComputeEdgeDensities(*features, fitted, o.edge_band_px,
+                                                     /*find_detached=*/false);
+        bool ok = e.collective >= o.min_edge_density;
+        for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
+        if (!ok && hybrid) continue;
+        if (!ok) {
+          fit.status = WindowFitStatus::kNoEdgeSupport;
+          fit.rect = window;
+          return fit;
+        }
+      }
+      fit.status = WindowFitStatus::kFitted;
+      fit.rect = fitted;
+      fit.colour = cv::Vec3b(static_cast<uint8_t>(ref.b), static_cast<uint8_t>(ref.g),
+                             static_cast<uint8_t>(ref.r));
+      return fit;
     }
-    fit.status = WindowFitStatus::kFitted;
-    fit.rect = fitted;
-    fit.colour = cv::Vec3b(static_cast<uint8_t>(ref.b), static_cast<uint8_t>(ref.g),
-                           static_cast<uint8_t>(ref.r));
-    return fit;
+    if (grow) {
+      margin_factor *= o.growth_factor;
+      min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
+      continue;
+    }
+    return fit;  // not reached: the plain pass returns or grows
   }
 }
 

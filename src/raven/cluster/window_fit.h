@@ -25,11 +25,14 @@
 //     object itself (a piece of a large target): with grow_on_low_contrast
 //     S is grown as in step 5 to tell which. At the largest S the window is
 //     left as the zoom made it.
-//  4. Region growing from the seed (4-connected, inside S): a pixel joins
+//  4. Region growing from the seed (4-connected, inside S), tried first as
+//     a hybrid fill (join_foreground: pixels unlike every background colour
+//     join too), then plain: a pixel joins
 //     when its colour is within tolerance of the reference colour (the mean
-//     of the seed's 3x3 neighbourhood, so that sensor noise does not pick
-//     the reference) - a fixed-range fill, which does not creep along
-//     gradients as a neighbour-to-neighbour fill does.
+//     of the seed's 3x3 neighbours within tolerance of the seed, so that
+//     sensor noise does not pick the reference and a small object's rim
+//     does not pull it towards the background) - a fixed-range fill, which
+//     does not creep along gradients as a neighbour-to-neighbour fill does.
 //  5. The fitted window is the region's bounding box, when the region has at
 //     least min_region_px pixels and does not reach S's border (an object
 //     larger than S: S is grown by growth_factor, up to max_growths times,
@@ -89,6 +92,17 @@ struct WindowFitOptions {
   // units: below it the window is not on a conspicuous object. On the
   // drives above: confidence 0.855 with 40, 0.863 with 30 and with 22.
   double min_seed_contrast = 30.0;
+  // Step 4's hybrid fill: first with every pixel unlike all the background
+  // colours (farther than foreground_contrast from each) joining too, so
+  // that a sign's figure (the walker, the letters, an arrow) does not cut
+  // its face into pieces; the plain fill when that region fails step 5 or 6.
+  // Measured on the `raven` drives (seeds 1-3, colour features; confidence,
+  // median |w| / |h| errors, phantoms per frame): plain 0.931, 21 % / 24 %,
+  // 2.7; hybrid with 30: 0.922, 11 % / 16 %, 3.3; 40: 0.936, 12 % / 18 %,
+  // 3.0; 50: 0.933, 16 % / 22 %, 2.8. On the `hd` drive: 0.941 -> 0.930,
+  // width / height errors 12 % / 17 % -> 6 % / 8 %.
+  bool join_foreground = true;
+  double foreground_contrast = 40.0;
   // Smallest region, pixels.
   int min_region_px = 4;
   // Step 6 (with features): edge band and densities as in

@@ -175,12 +175,35 @@ TEST(WindowFit, ATightToleranceStopsAtTheSignsRim) {
   cv::rectangle(img, cv::Rect(30, 20, 12, 12), cv::Scalar(40, 40, 200), cv::FILLED);
   WindowFitWorkspace ws;
   WindowFitOptions o;
+  o.join_foreground = false;  // the plain fill: colour likeness alone
   o.tolerance = 45;
   WindowFit f = FitWindowToColourRegion(img, cv::Rect(33, 23, 6, 6), o, ws);
   EXPECT_EQ(f.rect, cv::Rect(28, 18, 16, 16));
   o.tolerance = 20;
   f = FitWindowToColourRegion(img, cv::Rect(33, 23, 6, 6), o, ws);
   EXPECT_EQ(f.rect, cv::Rect(30, 20, 12, 12));
+}
+
+TEST(WindowFit, TheHybridFillKeepsASignFaceCutByItsFigure) {
+  // A yellow face cut in two by a dark vertical bar (a walker, an arrow),
+  // on clutter: the plain fill stops at the bar, the hybrid one takes the
+  // bar too (unlike every ring colour) and so the whole face.
+  cv::Mat img = Clutter({80, 60}, 12);
+  const cv::Rect face(30, 20, 13, 12);
+  cv::rectangle(img, face, cv::Scalar(0, 210, 230), cv::FILLED);
+  cv::rectangle(img, cv::Rect(36, 20, 2, 12), cv::Scalar(20, 20, 20), cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  const cv::Rect window(29, 22, 6, 6);  // on the left half
+  o.join_foreground = false;
+  WindowFit f = FitWindowToColourRegion(img, window, o, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, cv::Rect(30, 20, 6, 12));
+  o.join_foreground = true;
+  f = FitWindowToColourRegion(img, window, o, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, face);
+  EXPECT_EQ(f.region_px, face.area());
 }
 
 TEST(WindowFit, AllWindowsAreFittedInPlace) {
@@ -216,6 +239,9 @@ TEST(WindowFit, BadInputsAndOptionsAreRefused) {
   o = {};
   o.growth_factor = 0.5;
   EXPECT_NE(o.Check().find("growth_factor"), std::string::npos);
+  o = {};
+  o.foreground_contrast = -1;
+  EXPECT_NE(o.Check().find("foreground_contrast"), std::string::npos);
   o = {};
   o.min_region_px = 0;
   EXPECT_NE(o.Check().find("min_region_px"), std::string::npos);
