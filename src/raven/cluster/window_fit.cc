@@ -257,8 +257,6 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       }
       fit.status = WindowFitStatus::kFitted;
       fit.rect = fitted;
-      fit.colour = cv::Vec3b(static_cast<uint8_t>(ref.b), static_cast<uint8_t>(ref.g),
-                             static_cast<uint8_t>(ref.r));
       return fit;
     }
     if (grow) {

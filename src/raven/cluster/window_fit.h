@@ -127,7 +127,6 @@ struct WindowFit {
   WindowFitStatus status = WindowFitStatus::kLowContrast;
   int region_px = 0;             // pixels in the colour region (kUnbounded: up to where the fill stopped)
   double seed_contrast = 0;      // the seed's distance to the nearest background colour
-  cv::Vec3b colour;              // kFitted: the region's reference colour (BGR)
 };
 
 struct WindowFitWorkspace {

@@ -127,8 +127,6 @@ class RavenPipeline final : public FramePipeline {
   const cv::Mat& matched_right() const override { return *right_used_; }
   const FeatureSet& features() const { return features_; }
   const HistogramZoomResult& zoom() const { return zoom_; }
-  // The last frame's feature counts (summed-area table), for annotation and diagnosis.
-  const FeatureIntegral& zoom_integral() const { return zoom_workspace_.integral; }
   const StereoGeometry& geometry() const { return *geometry_; }
   const RavenPipelineOptions& options() const { return options_; }
   // The registration state after the last Process() (empty when off).
