@@ -2,6 +2,7 @@
 
 #include <cmath>
 #include <filesystem>
+#include <fstream>
 #include <numbers>
 #include <stdexcept>
 
@@ -21,6 +22,23 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
 cv::FileStorage Open(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) Fail(path, "no such file");
+  {
+    // OpenCV 4.6's YAML parser never returns on a document marker glued to
+    // text ("---AML:0" then "----th: 160" after a %YAML header; found by
+    // fuzz_rig_file, fuzz/regressions/rig_file/glued_document_marker.yml).
+    // Such a line is malformed YAML ("---" must be followed by a blank):
+    // refuse it before the parser sees it.
+    std::ifstream in(path, std::ios::binary);
+    std::string line;
+    int number = 0;
+    while (std::getline(in, line)) {
+      ++number;
+      if (line.size() > 3 && line.compare(0, 3, "---") == 0 && line[3] != ' ' && line[3] != '\t' &&
+          line[3] != '\r')
+        Fail(path, "line " + std::to_string(number) +
+                       ": malformed YAML (a document marker \"---\" must be followed by a blank)");
+    }
+  }
   cv::FileStorage fs;
   bool opened = false;
   try {

@@ -155,7 +155,10 @@ INSTANTIATE_TEST_SUITE_P(
                "range_models[1]: bands must be sorted"},
         BadRig{"AlphaPolyNotAMatrix", std::string(kGood) + "alpha_poly: 3.5\n",
                "alpha_poly: expected an opencv-matrix"},
-        BadRig{"NotYaml", "this: [is: not, yaml", "rig.yml"}),
+        BadRig{"NotYaml", "this: [is: not, yaml", "rig.yml"},
+        // OpenCV's parser never returned on this one (fuzz_rig_file timeout).
+        BadRig{"GluedDocumentMarker", "---AML:0\n----th: 160\n",
+               "line 2: malformed YAML"}),
     [](const auto& info) { return info.param.name; });
 
 TEST(RigFile, SingularRotationIsRefused) {
