@@ -25,7 +25,7 @@ cv::FileStorage Open(const std::string& path) {
   {
     // OpenCV 4.6's YAML parser never returns on a document marker glued to
     // text ("---AML:0" then "----th: 160" after a %YAML header; found by
-    // fuzz_rig_file, fuzz/regressions/rig_file/glued_document_marker.yml).
+    // fuzz_rig_file; covered by the BadRigFile test GluedDocumentMarker).
     // Such a line is malformed YAML ("---" must be followed by a blank):
     // refuse it before the parser sees it.
     std::ifstream in(path, std::ios::binary);
