@@ -1,10 +1,14 @@
 #include "raven/io/rig_file.h"
 
+#include <cctype>
 #include <cmath>
+#include <cstdio>
 #include <filesystem>
 #include <fstream>
+#include <iterator>
 #include <numbers>
 #include <stdexcept>
+#include <string_view>
 
 #include <opencv2/core/persistence.hpp>
 
@@ -19,25 +23,87 @@ constexpr double kRadToDeg = 180.0 / std::numbers::pi;
   throw std::runtime_error(path + ": " + what);
 }
 
+// OpenCV 4.6's YAML parser (persistence_yml.cpp) loops forever when a
+// document's top-level collection ends anywhere but at the end of the file
+// and the three characters it then skips (taken to be "..." or "---") are
+// followed by a '-' that does not begin "---": "%YAML:1.0\n t: d\nx---\n",
+// "---AML:0\n----th: 160\n" (both found by fuzz_rig_file). Its XML and JSON
+// parsers are not needed for rig files. So before the parser sees a file we
+// check that it has the one shape in which that cannot happen, the shape
+// cv::FileStorage writes and every hand-written rig file has:
+//   - it begins with the %YAML header (so OpenCV picks the YAML parser);
+//   - it is text: no control bytes but tab, CR and LF (a NUL makes OpenCV's
+//     line reader splice two lines, which moves columns);
+//   - before the first key only blank, comment and directive lines and one
+//     "---" (alone, or followed by a comment);
+//   - the first key starts in column 0, so the top-level map ends only at
+//     the end of the file or at a "..." or "---" in column 0;
+//   - after the first key no line starts with "..." or "---": one document.
+// Returns "" or the first offence as "line N: what".
+std::string CheckRigFileShape(const std::string& text) {
+  if (text.compare(0, 5, "%YAML") != 0)
+    return "line 1: not a YAML rig file (it must begin with a %YAML:1.0 header, as cv::FileStorage "
+           "writes it)";
+  bool in_map = false, seen_marker = false;
+  int number = 0;
+  for (size_t begin = 0; begin < text.size();) {
+    size_t end = text.find('\n', begin);
+    if (end == std::string::npos) end = text.size();
+    ++number;
+    const std::string_view whole(text.data() + begin, end - begin);
+    begin = end + 1;
+    const auto at = [number](const std::string& what) {
+      return "line " + std::to_string(number) + ": " + what;
+    };
+    for (const char c : whole) {
+      const auto u = static_cast<unsigned char>(c);
+      if (u < 0x20 && c != '\t' && c != '\r') {
+        char hex[8];
+        std::snprintf(hex, sizeof hex, "0x%02X", u);
+        return at(std::string("control byte ") + hex + " (a rig file is text)");
+      }
+    }
+    // The parser drops what follows a CR on its line.
+    const std::string_view line = whole.substr(0, whole.find('\r'));
+    const size_t first = line.find_first_not_of(' ');
+    if (in_map) {
+      if (line.substr(0, 3) == "..." || line.substr(0, 3) == "---")
+        return at("a second YAML document (a rig file holds one)");
+      continue;
+    }
+    if (first == std::string_view::npos || line[first] == '#' || line[first] == '%') continue;
+    if (line.substr(first, 3) == "---") {
+      const std::string_view rest = line.substr(first + 3);
+      const size_t more = rest.find_first_not_of(' ');
+      if (more != std::string_view::npos && rest[more] != '#')
+        return at("malformed YAML (the document marker \"---\" must stand alone on its line)");
+      if (seen_marker) return at("a second YAML document (a rig file holds one)");
+      seen_marker = true;
+      continue;
+    }
+    const char c = line[first];
+    if (first != 0 || !(std::isalnum(static_cast<unsigned char>(c)) || c == '_'))
+      return at("expected a key (image_width: ...) starting in column 0");
+    in_map = true;
+  }
+  return {};
+}
+
 cv::FileStorage Open(const std::string& path) {
   std::error_code ec;
   if (!std::filesystem::is_regular_file(path, ec)) Fail(path, "no such file");
   {
-    // OpenCV 4.6's YAML parser never returns on a document marker glued to
-    // text ("---AML:0" then "----th: 160" after a %YAML header; found by
-    // fuzz_rig_file; covered by the BadRigFile test GluedDocumentMarker).
-    // Such a line is malformed YAML ("---" must be followed by a blank):
-    // refuse it before the parser sees it.
+    // A rig file is a few KiB; refuse anything far larger before reading it.
+    constexpr std::uintmax_t kMaxBytes = std::uintmax_t{1} << 20;
+    const std::uintmax_t bytes = std::filesystem::file_size(path, ec);
+    if (ec) Fail(path, "cannot read: " + ec.message());
+    if (bytes > kMaxBytes)
+      Fail(path, "too large for a rig file (" + std::to_string(bytes) + " bytes, at most " +
+                     std::to_string(kMaxBytes) + ")");
     std::ifstream in(path, std::ios::binary);
-    std::string line;
-    int number = 0;
-    while (std::getline(in, line)) {
-      ++number;
-      if (line.size() > 3 && line.compare(0, 3, "---") == 0 && line[3] != ' ' && line[3] != '\t' &&
-          line[3] != '\r')
-        Fail(path, "line " + std::to_string(number) +
-                       ": malformed YAML (a document marker \"---\" must be followed by a blank)");
-    }
+    const std::string text((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
+    if (!in.good() && !in.eof()) Fail(path, "cannot read");
+    if (const std::string e = CheckRigFileShape(text); !e.empty()) Fail(path, e);
   }
   cv::FileStorage fs;
   bool opened = false;
@@ -50,7 +116,7 @@ cv::FileStorage Open(const std::string& path) {
     // input (found by fuzz_rig_file).
     Fail(path, std::string("cannot parse: ") + e.what());
   }
-  if (!opened) Fail(path, "cannot open as YAML/XML");
+  if (!opened) Fail(path, "cannot open as YAML");
   return fs;
 }
 

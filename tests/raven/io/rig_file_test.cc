@@ -158,8 +158,50 @@ INSTANTIATE_TEST_SUITE_P(
         BadRig{"NotYaml", "this: [is: not, yaml", "rig.yml"},
         // OpenCV's parser never returned on this one (fuzz_rig_file timeout).
         BadRig{"GluedDocumentMarker", "---AML:0\n----th: 160\n",
-               "line 2: malformed YAML"}),
+               "line 2: malformed YAML"},
+        // The same loop, reached by a top-level map that starts indented and
+        // so ends at the first line in column 0 (fuzz_rig_file timeout).
+        BadRig{"IndentedFirstKey", " t: d\nx---\n", "line 2: expected a key"},
+        BadRig{"MarkerWithText", "--- image_width: 160\n", "line 2: malformed YAML"},
+        BadRig{"SecondDocument", std::string(kGood) + "...\n-x\n", "line 7: a second YAML document"},
+        BadRig{"TwoMarkers", "---\n---\n" + std::string(kGood), "line 3: a second YAML document"},
+        BadRig{"ControlByte", Replace(kGood, "0.5", std::string("0.5\0", 4)), "line 4: control byte 0x00"},
+        BadRig{"TopLevelSequence", "- 1\n- 2\n", "line 2: expected a key"}),
     [](const auto& info) { return info.param.name; });
+
+// The shape check lets through what cv::FileStorage writes: a "---" line,
+// comments, blank lines, CRLF line ends.
+TEST(RigFile, AcceptsHandWrittenLayout) {
+  testing::TempDir dir;
+  const std::string path = dir / "rig.yml";
+  {
+    std::ofstream out(path, std::ios::binary);
+    out << "%YAML:1.0\r\n# a hand-written rig\r\n--- # one document\r\n\r\n"
+        << Replace(Replace(kGood, "\n", "\r\n"), "hfov_deg", "# the right camera\r\nhfov_deg");
+  }
+  const Rig rig = ReadRigFile(path);
+  EXPECT_EQ(rig.image_width, 160);
+  EXPECT_DOUBLE_EQ(rig.hfov_deg, 57.0);
+}
+
+TEST(RigFile, RefusesOtherFormatsThanYaml) {
+  testing::TempDir dir;
+  for (const std::string body :
+       {std::string("<?xml version=\"1.0\"?>\n<opencv_storage>\n</opencv_storage>\n"),
+        std::string("{ \"image_width\": 160 }\n"), std::string(kGood)}) {
+    const std::string path = dir / "rig.yml";
+    {
+      std::ofstream out(path, std::ios::binary);
+      out << body;
+    }
+    try {
+      ReadRigFile(path);
+      FAIL() << body;
+    } catch (const std::runtime_error& e) {
+      EXPECT_THAT(e.what(), HasSubstr(path + ": line 1: not a YAML rig file"));
+    }
+  }
+}
 
 TEST(RigFile, SingularRotationIsRefused) {
   testing::TempDir dir;
