@@ -190,9 +190,14 @@ void DenseMatcher::RunLevel(int index, bool finest, DenseStats& stats) {
       SelectRow(sum_row, l.problem, select, y, l.disparity, l.winner, l.status, lr ? &l.right_winner : nullptr,
                 (*scratch)[thread]);
       if (lr) LeftRightCheckRows(l.winner, l.right_winner, tolerance, y, y + 1, l.disparity, l.status);
-      std::array<int, 8>& count = (*counts)[thread];
+      // Counted in a local array, added once per row: the threads' arrays
+      // share a cache line, and a per-pixel increment there made the two
+      // cores pass it back and forth (false sharing).
+      std::array<int, 8> row_count{};
       const uint8_t* st = l.status.ptr<uint8_t>(y);
-      for (int x = 0; x < l.width; ++x) ++count[st[x] & 7];
+      for (int x = 0; x < l.width; ++x) ++row_count[st[x] & 7];
+      std::array<int, 8>& count = (*counts)[thread];
+      for (int i = 0; i < 8; ++i) count[i] += row_count[i];
     }
   } sink;
   status_counts_.assign(threads, std::array<int, 8>{});

@@ -177,6 +177,7 @@ int SpeckleFilter::Run(cv::Mat& disparity, cv::Mat& status, int max_size, double
   // Reject the runs of small regions (read-only finds: the forest is done).
   pool.Run([&](int t) {
     const auto [y0, y1] = strip(t);
+    int removed_here = 0;  // local: the threads' counters share a cache line
     for (int y = y0; y < y1; ++y) {
       float* d = disparity.ptr<float>(y);
       uint8_t* st = status.ptr<uint8_t>(y);
@@ -192,10 +193,11 @@ int SpeckleFilter::Run(cv::Mat& disparity, cv::Mat& status, int max_size, double
           if (small) {
             d[x] = kUnknownDisparity;
             st[x] = static_cast<uint8_t>(PixelStatus::kSpeckle);
-            ++removed_[t];
+            ++removed_here;
           }
       }
     }
+    removed_[t] = removed_here;
   });
   int removed = 0;
   for (int r : removed_) removed += r;

@@ -383,8 +383,8 @@ void AggregateReference(const std::vector<uint8_t>& cost, const SgmProblem& prob
   }
 }
 
-void SgmAggregator::Prepare(const SgmProblem& problem, int threads, bool volumes) {
-  const int w = problem.width, lanes = problem.lanes;
+void SgmAggregator::Prepare(const SgmProblem& problem, WorkerPool& pool, bool volumes) {
+  const int w = problem.width, lanes = problem.lanes, threads = pool.size();
   volume_size_ = static_cast<size_t>(w) * problem.height * lanes;
   // The full cost volume is needed by the vertical sweeps (or asked for);
   // the full sum when it is asked for, or to carry the sweeps' part to the
@@ -395,14 +395,6 @@ void SgmAggregator::Prepare(const SgmProblem& problem, int threads, bool volumes
   if (cost_.size() < cost_size) cost_.resize(cost_size);
   if (sum_.size() < sum_size) sum_.resize(sum_size);
   const size_t row_lanes = static_cast<size_t>(w) * lanes;
-  row_cost_.resize(threads);
-  row_sum_.resize(threads);
-  codes_.resize(threads);
-  for (int t = 0; t < threads; ++t) {
-    if (row_cost_[t].size() < 2 * row_lanes) row_cost_[t].resize(2 * row_lanes);
-    if (row_sum_[t].size() < 2 * row_lanes) row_sum_[t].resize(2 * row_lanes);
-    codes_[t].resize(static_cast<size_t>(RoundUp16(w)) * 8);
-  }
   const int pad = SlotPad(problem);
   const bool geometry_changed = w != width_ || lanes != lanes_ || pad != slot_pad_;
   width_ = w;
@@ -413,17 +405,38 @@ void SgmAggregator::Prepare(const SgmProblem& problem, int threads, bool volumes
   // Path rows: everything 255 but the lanes the kernels write, so that the
   // pads read as "outside the band" and the two border slots (x = -1 and
   // x = width) as path starts.
-  const auto prepare_rows = [&](std::vector<PathRows>& rows, size_t count) {
-    if (rows.size() != count || geometry_changed) {
-      rows.resize(count);
-      for (PathRows& r : rows) {
-        r.values.assign(row_bytes, 255);
-        r.minima.assign(static_cast<size_t>(w + 2) * 16, 255);
-      }
-    }
+  const auto prepare_rows = [&](PathRows& r) {
+    r.values.assign(row_bytes, 255);
+    r.minima.assign(static_cast<size_t>(w + 2) * 16, 255);
   };
-  prepare_rows(horizontal_, 4 * static_cast<size_t>(threads));
-  if (sweeps) prepare_rows(vertical_, 2 * 3 * 2);
+  // Each thread's own rows (path rows, cost and sum rows, codes) are made
+  // by that thread: made by the caller, next to each other, the two
+  // threads' horizontal passes ran at half speed together (1.9x the time
+  // of either alone, measured at 640x480), where the same rows made by
+  // their own threads do not slow each other at all.
+  const bool per_thread_changed = geometry_changed || horizontal_.size() != 4 * static_cast<size_t>(threads) ||
+                                  row_cost_.size() != static_cast<size_t>(threads) ||
+                                  (threads > 0 && row_cost_[0].size() < 2 * row_lanes);
+  if (per_thread_changed) {
+    horizontal_.resize(4 * static_cast<size_t>(threads));
+    row_cost_.resize(threads);
+    row_sum_.resize(threads);
+    codes_.resize(threads);
+    pool.Run([&](int t) {
+      for (int i = 0; i < 4; ++i) {
+        PathRows fresh;  // new storage from this thread's allocator
+        prepare_rows(fresh);
+        horizontal_[4 * t + i] = std::move(fresh);
+      }
+      std::vector<uint8_t>(2 * row_lanes).swap(row_cost_[t]);
+      std::vector<uint16_t>(2 * row_lanes).swap(row_sum_[t]);
+      std::vector<uint8_t>(static_cast<size_t>(RoundUp16(w)) * 8).swap(codes_[t]);
+    });
+  }
+  if (sweeps && (vertical_.size() != 2 * 3 * 2 || geometry_changed)) {
+    vertical_.resize(2 * 3 * 2);
+    for (PathRows& r : vertical_) prepare_rows(r);
+  }
   if (progress_size_ < 2 * threads) {
     progress_ = std::make_unique<std::atomic<int>[]>(2 * threads);
     progress_size_ = 2 * threads;
@@ -594,7 +607,7 @@ void SgmAggregator::Run(const CensusPlanes& left, const CensusPlanes& right, con
     throw std::invalid_argument("SgmAggregator: right census planes are not padded enough for the disparity range");
   const int threads = pool.size();
   const bool volumes = sink == nullptr;
-  Prepare(problem, threads, volumes);
+  Prepare(problem, pool, volumes);
   volumes_valid_ = volumes;
   for (int g = 0; g < 256; ++g) std::memset(p2_vectors_.data() + 16 * g, problem.p2_by_gradient[g], 16);
   const int h = problem.height, w = problem.width;

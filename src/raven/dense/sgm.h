@@ -125,7 +125,7 @@ class SgmAggregator {
   // border slots, always 255).
   uint8_t* Slot(PathRows& rows, int x) const { return rows.values.data() + (x + 1) * slot_stride_ + slot_pad_; }
   uint8_t* Minimum(PathRows& rows, int x) const { return rows.minima.data() + (x + 1) * 16; }
-  void Prepare(const SgmProblem& problem, int threads, bool volumes);
+  void Prepare(const SgmProblem& problem, WorkerPool& pool, bool volumes);
   void CostRows(const CensusPlanes& left, const CensusPlanes& right, const SgmProblem& problem, int thread, int y,
                 int rows, uint8_t* const* cost_rows);
   template <int kRows>

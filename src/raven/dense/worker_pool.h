@@ -2,8 +2,14 @@
 // and return when all have finished: the dense matcher splits each pass of
 // semi-global matching into image strips, one per thread. Threads are made
 // once (in the constructor), so a warm matcher starts no thread per frame.
+// A matcher runs a dozen or more passes per frame with short serial steps in
+// between; waking a sleeping thread for each (a futex and, on a virtual
+// machine, an interrupt to an idle core) costs tens of microseconds, so a
+// thread that waits spins for a short while (kSpinMicroseconds) before it
+// sleeps.
 #pragma once
 
+#include <atomic>
 #include <condition_variable>
 #include <exception>
 #include <mutex>
@@ -24,6 +30,9 @@ class WorkerPool {
 
   int size() const { return size_; }
 
+  // How long a waiting thread spins before it blocks.
+  static constexpr int kSpinMicroseconds = 200;
+
   // Calls fn(index) once for every index in [0, size()) concurrently (index
   // 0 on the calling thread) and returns when all calls have returned. The
   // first exception thrown by any call is rethrown here. Not reentrant.
@@ -43,12 +52,13 @@ class WorkerPool {
   std::vector<std::thread> workers_;
   std::mutex mutex_;
   std::condition_variable start_cv_, done_cv_;
-  Invoker invoke_ = nullptr;
+  Invoker invoke_ = nullptr;  // written under mutex_ before generation_ moves
   void* ctx_ = nullptr;
-  long generation_ = 0;   // bumped for every Run
-  int pending_ = 0;       // workers that have not finished the current Run
-  bool stop_ = false;
-  std::exception_ptr error_;
+  // Bumped for every Run (under mutex_, read without it by spinning workers).
+  std::atomic<long> generation_{0};
+  std::atomic<int> pending_{0};  // workers that have not finished the current Run
+  std::atomic<bool> stop_{false};
+  std::exception_ptr error_;  // guarded by mutex_
 };
 
 }  // namespace raven::dense

@@ -186,7 +186,7 @@ TEST(RigFile, AcceptsHandWrittenLayout) {
 
 TEST(RigFile, RefusesOtherFormatsThanYaml) {
   testing::TempDir dir;
-  for (const std::string body :
+  for (const std::string& body :
        {std::string("<?xml version=\"1.0\"?>\n<opencv_storage>\n</opencv_storage>\n"),
         std::string("{ \"image_width\": 160 }\n"), std::string(kGood)}) {
     const std::string path = dir / "rig.yml";
