@@ -38,21 +38,24 @@ struct Fixture {
   double ncc_us_per_object = 0;
 };
 
-std::filesystem::path DefaultLibraryPath() {
+std::filesystem::path DefaultLibraryPath(bool hd) {
   std::error_code ec;
   const std::filesystem::path exe = std::filesystem::read_symlink("/proc/self/exe", ec);
   if (ec) return {};
-  return exe.parent_path() / "signs.ravenlib";
+  return exe.parent_path() / (hd ? "signs-hd.ravenlib" : "signs.ravenlib");
 }
 
-Fixture& GetFixture() {
-  static Fixture f = [] {
+// hd: the test images and the library of the hd camera (1280x720: a sign is
+// 83, 33 and 17 px across at 10, 25 and 50 m, so the warp to 16 px reads
+// more pixels than at 160x120).
+Fixture MakeFixture(bool hd) {
     Fixture x;
     rec::RecognitionEvalOptions eval;
     eval.images_per_sign = 8;
+    if (hd) eval.camera = *rec::SignCameraByName("hd");
     x.objects = rec::RenderTestSet(eval);
-    x.views = rec::AsLabelledImages(rec::RenderSignViewSet(rec::SignViewSetOptions{}));
-    const std::filesystem::path path = DefaultLibraryPath();
+    x.views = rec::AsLabelledImages(rec::RenderSignViewSet(rec::SignViewSetOptions{}, eval.camera));
+    const std::filesystem::path path = DefaultLibraryPath(hd);
     if (!path.empty() && std::filesystem::exists(path))
       x.library = std::make_unique<rec::ObjectLibrary>(rec::ReadLibraryFile(path));
     else
@@ -67,14 +70,19 @@ Fixture& GetFixture() {
     x.ncc_us_per_object =
         std::chrono::duration<double, std::micro>(std::chrono::steady_clock::now() - start).count() / x.objects.size();
     return x;
-  }();
-  return f;
+}
+
+Fixture& GetFixture(bool hd = false) {
+  static Fixture raven = MakeFixture(false);
+  if (!hd) return raven;
+  static Fixture hd_fixture = MakeFixture(true);
+  return hd_fixture;
 }
 
 // The signature alone (warp + 85 FFTs of 16..2 px on three planes +
 // chromaticity).
-void BM_Signature(benchmark::State& state) {
-  Fixture& f = GetFixture();
+void Signatures(benchmark::State& state, bool hd) {
+  Fixture& f = GetFixture(hd);
   rec::SignatureWorkspace ws;
   rec::Signature sig;
   const rec::SignatureOptions options = f.library->signature;
@@ -88,7 +96,10 @@ void BM_Signature(benchmark::State& state) {
   }
   state.SetItemsProcessed(state.iterations());
 }
+void BM_Signature(benchmark::State& state) { Signatures(state, false); }
+void BM_Signature_Hd(benchmark::State& state) { Signatures(state, true); }
 BENCHMARK(BM_Signature)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Signature_Hd)->Unit(benchmark::kMicrosecond);
 
 // The plain double-precision reference signature (direct DFT per tile), for
 // scale.
@@ -105,8 +116,8 @@ void BM_SignatureReference(benchmark::State& state) {
 BENCHMARK(BM_SignatureReference)->Unit(benchmark::kMicrosecond);
 
 // Signature and coarse-to-fine match: what the pipeline pays per object.
-void RecognizeObjects(benchmark::State& state, rec::ThresholdMode mode) {
-  Fixture& f = GetFixture();
+void RecognizeObjects(benchmark::State& state, rec::ThresholdMode mode, bool hd = false) {
+  Fixture& f = GetFixture(hd);
   rec::RecognizerOptions options;
   options.mode = mode;
   rec::ObjectRecognizer recognizer(*f.library, options);
@@ -141,6 +152,10 @@ void BM_RecognizeObject_PerScale(benchmark::State& state) {
 void BM_RecognizeObject_Single(benchmark::State& state) { RecognizeObjects(state, rec::ThresholdMode::kSingle); }
 BENCHMARK(BM_RecognizeObject_PerScale)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_RecognizeObject_Single)->Unit(benchmark::kMicrosecond);
+void BM_RecognizeObject_PerScale_Hd(benchmark::State& state) {
+  RecognizeObjects(state, rec::ThresholdMode::kPerScale, /*hd=*/true);
+}
+BENCHMARK(BM_RecognizeObject_PerScale_Hd)->Unit(benchmark::kMicrosecond);
 
 // The baseline: NCC template matching (cv::matchTemplate TM_CCOEFF_NORMED)
 // of the object, resized to 16x16, against every view of the same library.
@@ -159,4 +174,30 @@ void BM_NccBaselineObject(benchmark::State& state) {
 }
 BENCHMARK(BM_NccBaselineObject)->Unit(benchmark::kMicrosecond)->Iterations(200);
 
+}  // namespace
+
+namespace {
+// The coarse-to-fine match alone, on signatures computed beforehand.
+void Matches(benchmark::State& state, bool hd) {
+  Fixture& f = GetFixture(hd);
+  rec::ObjectRecognizer recognizer(*f.library, rec::RecognizerOptions{});
+  std::vector<rec::Signature> sigs(f.objects.size());
+  std::vector<int> sizes(f.objects.size());
+  rec::SignatureWorkspace ws;
+  for (size_t i = 0; i < f.objects.size(); ++i) {
+    rec::ComputeSignature(f.objects[i].image, f.objects[i].box, f.library->signature, ws, sigs[i]);
+    sizes[i] = rec::EffectiveSizePx(f.objects[i].box.width, f.objects[i].box.height);
+  }
+  rec::Recognition r;
+  size_t i = 0;
+  for (auto _ : state) {
+    recognizer.Recognize(sigs[i], sizes[i], r);
+    benchmark::DoNotOptimize(r.label_index);
+    i = (i + 1) % sigs.size();
+  }
+}
+void BM_Match(benchmark::State& state) { Matches(state, false); }
+void BM_Match_Hd(benchmark::State& state) { Matches(state, true); }
+BENCHMARK(BM_Match)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Match_Hd)->Unit(benchmark::kMicrosecond);
 }  // namespace

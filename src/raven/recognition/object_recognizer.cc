@@ -77,6 +77,26 @@ ObjectRecognizer::ObjectRecognizer(ObjectLibrary library, const RecognizerOption
       for (int sc = 0; sc < kNumScales; ++sc)
         inverse_threshold_[t][b][sc] =
             static_cast<float>(1.0 / (library_.thresholds[t].At(mode_, b, sc) * threshold_scale_));
+  // The coarsest level again, value-major (see ClassViews), with each
+  // candidate's 1 / threshold per size band beside it.
+  for (int a = 0; a < kNumAspectClasses; ++a) {
+    ClassViews& cls = classes_[a];
+    const SignatureLevel& coarse = LayoutFor(static_cast<AspectClass>(a)).levels.front();
+    const size_t count = cls.view.size();
+    cls.coarse_values_per_view = coarse.tiles() * per_tile_;
+    const int n = cls.coarse_values_per_view;
+    cls.coarse_values.resize(count * n);
+    cls.coarse_weights.resize(count * n);
+    cls.coarse_inverse_threshold.resize(count * kNumSizeBands);
+    for (size_t c = 0; c < count; ++c) {
+      for (int k = 0; k < n; ++k) {
+        cls.coarse_values[k * count + c] = cls.values[c * cls.stride + k];
+        cls.coarse_weights[k * count + c] = cls.weights[c * cls.stride + k];
+      }
+      for (int b = 0; b < kNumSizeBands; ++b)
+        cls.coarse_inverse_threshold[b * count + c] = inverse_threshold_[cls.label[c]][b][coarse.scale];
+    }
+  }
   candidates_.reserve(library_.views.size());
   ratio_sum_.resize(library_.views.size());
   // Warm the signature buffers for the largest class so that the first call
@@ -108,6 +128,37 @@ inline float WeightedL1(const float* w, const float* a, const float* v, int n) {
   float sum = cv::v_reduce_sum(acc0 + acc1);
   for (; i < n; ++i) sum += w[i] * std::abs(a[i] - v[i]);
   return sum;
+}
+
+// WeightedL1 times scale, or any value above 1 once the partial sum shows
+// that the whole would exceed 1: the terms are never negative, so a partial
+// sum only grows (float additions of non-negative terms never decrease it),
+// and a candidate is pruned exactly when the full ratio would be above 1.
+// A full sum adds its terms in WeightedL1's order, bit for bit.
+inline float BoundedRatio(const float* w, const float* a, const float* v, int n, float scale) {
+  if (n < 16) return WeightedL1(w, a, v, n) * scale;
+  int i = 0;
+  cv::v_float32x4 acc0 = cv::v_setzero_f32(), acc1 = cv::v_setzero_f32();
+  for (; i + 16 <= n; i += 16) {
+    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
+    acc1 = cv::v_fma(cv::v_load(w + i + 4), cv::v_abs(cv::v_load(a + i + 4) - cv::v_load(v + i + 4)), acc1);
+    acc0 = cv::v_fma(cv::v_load(w + i + 8), cv::v_abs(cv::v_load(a + i + 8) - cv::v_load(v + i + 8)), acc0);
+    acc1 = cv::v_fma(cv::v_load(w + i + 12), cv::v_abs(cv::v_load(a + i + 12) - cv::v_load(v + i + 12)), acc1);
+    if (i + 16 < n) {
+      const float partial = cv::v_reduce_sum(acc0 + acc1) * scale;
+      if (partial > 1.0f) return partial;
+    }
+  }
+  if (i + 8 <= n) {
+    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
+    acc1 = cv::v_fma(cv::v_load(w + i + 4), cv::v_abs(cv::v_load(a + i + 4) - cv::v_load(v + i + 4)), acc1);
+    i += 8;
+  }
+  for (; i + 4 <= n; i += 4)
+    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
+  float sum = cv::v_reduce_sum(acc0 + acc1);
+  for (; i < n; ++i) sum += w[i] * std::abs(a[i] - v[i]);
+  return sum * scale;
 }
 
 }  // namespace
@@ -159,13 +210,59 @@ void ObjectRecognizer::Recognize(const Signature& sig, int size_px, Recognition&
   }
   const SignatureLayout& layout = LayoutFor(sig.aspect);
   candidates_.resize(last - first);
-  for (int c = first; c < last; ++c) {
-    candidates_[c - first] = c;
-    ratio_sum_[c] = 0.0f;
-  }
   const int band = SizeBand(size_px);
-  size_t alive = candidates_.size();
-  for (size_t l = 0; l < layout.levels.size() && alive > 0; ++l) {
+  size_t alive = 0;
+  size_t first_level = 0;
+  if (cls.coarse_values_per_view < 8) {
+    // The coarsest level, where every candidate in the size range is
+    // compared: four candidates at a time over the value-major copy. Each
+    // lane adds its terms in the order WeightedL1 does (its short, scalar
+    // case), so the ratios are the same to the bit.
+    const int n = cls.coarse_values_per_view;
+    const size_t count = cls.view.size();
+    const float* object = sig.values.data();
+    const float* values = cls.coarse_values.data();
+    const float* weights = cls.coarse_weights.data();
+    const float* inverse = cls.coarse_inverse_threshold.data() + static_cast<size_t>(band) * count;
+    int c = first;
+#if CV_SIMD128
+    alignas(16) float ratios[4];
+    for (; c + 4 <= last; c += 4) {
+      cv::v_float32x4 sum = cv::v_setzero_f32();
+      for (int k = 0; k < n; ++k) {
+        const size_t at = static_cast<size_t>(k) * count + c;
+        sum = sum + cv::v_load(weights + at) * cv::v_abs(cv::v_setall_f32(object[k]) - cv::v_load(values + at));
+      }
+      cv::v_store(ratios, sum * cv::v_load(inverse + c));
+      for (int j = 0; j < 4; ++j)
+        if (ratios[j] <= 1.0f) {
+          candidates_[alive++] = c + j;
+          ratio_sum_[c + j] = ratios[j];
+        }
+    }
+#endif
+    for (; c < last; ++c) {
+      float sum = 0.0f;
+      for (int k = 0; k < n; ++k) {
+        const size_t at = static_cast<size_t>(k) * count + c;
+        sum += weights[at] * std::abs(object[k] - values[at]);
+      }
+      const float ratio = sum * inverse[c];
+      if (ratio <= 1.0f) {
+        candidates_[alive++] = c;
+        ratio_sum_[c] = ratio;
+      }
+    }
+    out.survivors[0] = static_cast<int>(alive);
+    first_level = 1;
+  } else {
+    for (int c = first; c < last; ++c) {
+      candidates_[c - first] = c;
+      ratio_sum_[c] = 0.0f;
+    }
+    alive = candidates_.size();
+  }
+  for (size_t l = first_level; l < layout.levels.size() && alive > 0; ++l) {
     size_t kept = 0;
     const SignatureLevel& level = layout.levels[l];
     const int scale = level.scale;
@@ -177,8 +274,8 @@ void ObjectRecognizer::Recognize(const Signature& sig, int size_px, Recognition&
     for (size_t i = 0; i < alive; ++i) {
       const int c = candidates_[i];
       const size_t offset = static_cast<size_t>(c) * cls.stride;
-      const float ratio = WeightedL1(weights + offset, object, values + offset, n) *
-                          inverse_threshold_[cls.label[c]][band][scale];
+      const float ratio =
+          BoundedRatio(weights + offset, object, values + offset, n, inverse_threshold_[cls.label[c]][band][scale]);
       if (ratio <= 1.0f) {
         candidates_[kept++] = c;
         ratio_sum_[c] += ratio;

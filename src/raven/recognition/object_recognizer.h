@@ -111,6 +111,16 @@ class ObjectRecognizer {
     std::vector<int> label;      // the views' labels
     std::vector<float> weights;  // candidate-major weight per value: component * coverage / coverage sum
     int stride = 0;              // values per candidate
+    // The coarsest level's values and weights again, value-major (value k
+    // of candidate c at k * candidates + c), and each candidate's
+    // 1 / threshold there per size band (band * candidates + c): every
+    // candidate in the size range is compared at that level, and read from
+    // the candidate-major rows (a cache line of values and one of weights
+    // per candidate, 1.7 KB apart, then a dependent chain of scalar adds)
+    // it took as long as the three finer levels together (measured at hd
+    // sizes: 818 candidates, 10 500 cycles).
+    std::vector<float> coarse_values, coarse_weights, coarse_inverse_threshold;
+    int coarse_values_per_view = 0;
   };
   // The candidates [first, last) of a class whose size matches size_px.
   std::pair<int, int> SizeRange(const ClassViews& cls, int size_px) const;

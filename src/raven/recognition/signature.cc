@@ -369,6 +369,30 @@ std::string SignatureOptions::Check() const {
   return {};
 }
 
+namespace {
+
+// acc[k] += weight * src[k] for k < n: bytes to floats, 16 at a time.
+void AccumulateBytes(const uint8_t* src, int n, float weight, float* acc) {
+  int k = 0;
+#if CV_SIMD128
+  const cv::v_float32x4 w = cv::v_setall_f32(weight);
+  for (; k + 16 <= n; k += 16) {
+    cv::v_uint16x8 lo, hi;
+    cv::v_expand(cv::v_load(src + k), lo, hi);
+    cv::v_uint32x4 q[4];
+    cv::v_expand(lo, q[0], q[1]);
+    cv::v_expand(hi, q[2], q[3]);
+    for (int i = 0; i < 4; ++i) {
+      float* a = acc + k + 4 * i;
+      cv::v_store(a, cv::v_fma(cv::v_cvt_f32(cv::v_reinterpret_as_s32(q[i])), w, cv::v_load(a)));
+    }
+  }
+#endif
+  for (; k < n; ++k) acc[k] += weight * src[k];
+}
+
+}  // namespace
+
 void WarpWindow(const cv::Mat& image, const cv::Mat& mask, const cv::Rect& box,
                 AspectClass aspect, SignatureWorkspace& ws) {
   CheckInputs(image, mask, box);
@@ -376,40 +400,56 @@ void WarpWindow(const cv::Mat& image, const cv::Mat& mask, const cv::Rect& box,
   const int out_w = layout.width_px, out_h = layout.height_px;
   BuildTaps(box.width, out_w, ws.first_x, ws.count_x, ws.weight_x);
   BuildTaps(box.height, out_h, ws.first_y, ws.count_y, ws.weight_y);
+  const bool has_mask = !mask.empty();
+  const int n = 3 * box.width;
 
-  // Horizontal pass: every box row to out_w pixels of (B, G, R, mask).
-  ws.rows.resize(static_cast<size_t>(box.height) * out_w * 4);
-  for (int y = 0; y < box.height; ++y) {
-    const uint8_t* src = image.ptr<uint8_t>(box.y + y) + 3 * box.x;
-    const uint8_t* msk = mask.empty() ? nullptr : mask.ptr<uint8_t>(box.y + y) + box.x;
-    float* dst = ws.rows.data() + static_cast<size_t>(y) * out_w * 4;
-    size_t t = 0;
+  // Vertical pass first, on the bytes: out_h rows of the box's width (B, G,
+  // R interleaved, and the mask), vectorised. It is the pass that reads
+  // every box pixel; the horizontal one then reads only out_h rows. (The
+  // other order read a 83-pixel box 16 times more in scalar code: at hd
+  // sizes the warp was half the signature's time.)
+  ws.rows.assign(static_cast<size_t>(out_h) * n, 0.0f);
+  ws.mask_rows.assign(has_mask ? static_cast<size_t>(out_h) * box.width : 0, 0.0f);
+  size_t t = 0;
+  for (int j = 0; j < out_h; ++j) {
+    float* acc = ws.rows.data() + static_cast<size_t>(j) * n;
+    float* macc = has_mask ? ws.mask_rows.data() + static_cast<size_t>(j) * box.width : nullptr;
+    for (int k = 0; k < ws.count_y[j]; ++k, ++t) {
+      const int y = box.y + ws.first_y[j] + k;
+      AccumulateBytes(image.ptr<uint8_t>(y) + 3 * box.x, n, ws.weight_y[t], acc);
+      if (macc) AccumulateBytes(mask.ptr<uint8_t>(y) + box.x, box.width, ws.weight_y[t] * (1.0f / 255.0f), macc);
+    }
+  }
+  // Without a mask the coverage is the product of the two passes' weight
+  // sums (1 up to rounding).
+  std::vector<float>& sum_x = ws.weight_sum_x;
+  sum_x.assign(out_w, 0.0f);
+  for (int i = 0, tx = 0; i < out_w; ++i)
+    for (int k = 0; k < ws.count_x[i]; ++k, ++tx) sum_x[i] += ws.weight_x[tx];
+  // Horizontal pass.
+  ws.warped.resize(static_cast<size_t>(out_w) * out_h * 4);
+  t = 0;
+  for (int j = 0; j < out_h; ++j) {
+    float sum_y = 0.0f;
+    for (int k = 0; k < ws.count_y[j]; ++k, ++t) sum_y += ws.weight_y[t];
+    const float* acc = ws.rows.data() + static_cast<size_t>(j) * n;
+    const float* macc = has_mask ? ws.mask_rows.data() + static_cast<size_t>(j) * box.width : nullptr;
+    float* dst = ws.warped.data() + static_cast<size_t>(j) * out_w * 4;
+    size_t tx = 0;
     for (int i = 0; i < out_w; ++i) {
       float b = 0, g = 0, r = 0, m = 0;
-      for (int n = 0; n < ws.count_x[i]; ++n, ++t) {
-        const int x = ws.first_x[i] + n;
-        const float wgt = ws.weight_x[t];
-        b += wgt * src[3 * x];
-        g += wgt * src[3 * x + 1];
-        r += wgt * src[3 * x + 2];
-        m += wgt * (msk ? msk[x] * (1.0f / 255.0f) : 1.0f);
+      for (int k = 0; k < ws.count_x[i]; ++k, ++tx) {
+        const int x = ws.first_x[i] + k;
+        const float wgt = ws.weight_x[tx];
+        b += wgt * acc[3 * x];
+        g += wgt * acc[3 * x + 1];
+        r += wgt * acc[3 * x + 2];
+        if (macc) m += wgt * macc[x];
       }
       dst[4 * i] = b;
       dst[4 * i + 1] = g;
       dst[4 * i + 2] = r;
-      dst[4 * i + 3] = m;
-    }
-  }
-  // Vertical pass.
-  ws.warped.resize(static_cast<size_t>(out_w) * out_h * 4);
-  size_t t = 0;
-  for (int j = 0; j < out_h; ++j) {
-    float* dst = ws.warped.data() + static_cast<size_t>(j) * out_w * 4;
-    std::fill(dst, dst + out_w * 4, 0.0f);
-    for (int n = 0; n < ws.count_y[j]; ++n, ++t) {
-      const float wgt = ws.weight_y[t];
-      const float* src = ws.rows.data() + static_cast<size_t>(ws.first_y[j] + n) * out_w * 4;
-      for (int i = 0; i < out_w * 4; ++i) dst[i] += wgt * src[i];
+      dst[4 * i + 3] = macc ? m : sum_x[i] * sum_y;
     }
   }
 }

@@ -171,7 +171,9 @@ struct SignatureWorkspace {
   std::vector<int> first_x, first_y;      // per output pixel: first source index of its taps
   std::vector<int> count_x, count_y;      // per output pixel: number of taps
   std::vector<float> weight_x, weight_y;  // the tap weights, packed in output order
-  std::vector<float> rows;                // horizontally resampled box rows, 4 floats per pixel
+  std::vector<float> rows;                // vertically resampled box rows: B, G, R per box column
+  std::vector<float> mask_rows;           // the same for the mask (coverage 0..1), when there is one
+  std::vector<float> weight_sum_x;        // per output column: the sum of its tap weights
   std::vector<float> warped;              // the warped window, 4 floats per pixel (B, G, R, mask)
   std::vector<float> gray;                // kGray: (B + G + R) / 3 of the warped window
 };

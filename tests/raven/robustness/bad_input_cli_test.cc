@@ -325,7 +325,7 @@ std::vector<RigCase> RigCases() {
        "T: zero baseline"},
       {"IncompleteCalibration",
        RigText({MatrixLine("M1", 3, 3, "147., 0., 79.5, 0., 147., 59.5, 0., 0., 1.")}), "D1: missing"},
-      {"TopLevelSequence", "%YAML:1.0\n- 1\n- 2\n", "expected a mapping of keys"},  // fuzz finding
+      {"TopLevelSequence", "%YAML:1.0\n- 1\n- 2\n", "line 2: expected a key"},  // fuzz finding
       {"TopLevelScalar", "%YAML:1.0\n--- 42\n", "rig.yml"},
       {"NotYaml", "\x01\x02garbage{{{[[[ : : :\n", "rig.yml"},
       {"Empty", "", "rig.yml"},
