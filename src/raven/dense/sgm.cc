@@ -25,6 +25,11 @@ int SlotPad(const SgmProblem& problem) { return problem.band_base ? RoundUp16(pr
 
 inline int BandOffset(int o, int lanes) { return std::clamp(o, -(lanes + 1), lanes + 1); }
 
+// The sweeps' column strips: at least 16 pixels wide; extra threads sit
+// them out. Strip s covers columns [StripX0(s), StripX0(s + 1)).
+int SweepStrips(int width, int threads) { return std::max(1, std::min(threads, width / 16)); }
+int StripX0(int width, int strip, int strips) { return static_cast<int>(static_cast<long>(strip) * width / strips); }
+
 void CheckBands(const SgmProblem& problem) {
   if (!problem.band_base) return;
   // Every frame, so vectorised (OpenCV's minMaxLoc); the exact pixel is
@@ -433,9 +438,21 @@ void SgmAggregator::Prepare(const SgmProblem& problem, WorkerPool& pool, bool vo
       std::vector<uint8_t>(static_cast<size_t>(RoundUp16(w)) * 8).swap(codes_[t]);
     });
   }
-  if (sweeps && (vertical_.size() != 2 * 3 * 2 || geometry_changed)) {
-    vertical_.resize(2 * 3 * 2);
-    for (PathRows& r : vertical_) prepare_rows(r);
+  // The sweeps' path rows, per column strip (its columns and one border
+  // slot each side), made by the strip's own thread for the same reason.
+  const int strips = SweepStrips(w, threads);
+  if (sweeps && (vertical_.size() != static_cast<size_t>(strips) * 12 || geometry_changed)) {
+    vertical_.resize(static_cast<size_t>(strips) * 12);
+    pool.Run([&](int t) {
+      if (t >= strips) return;
+      const int slots = StripX0(w, t + 1, strips) - StripX0(w, t, strips) + 2;
+      for (int i = 0; i < 12; ++i) {
+        PathRows fresh;
+        fresh.values.assign(static_cast<size_t>(slots) * slot_stride_, 255);
+        fresh.minima.assign(static_cast<size_t>(slots) * 16, 255);
+        vertical_[12 * static_cast<size_t>(t) + i] = std::move(fresh);
+      }
+    });
   }
   if (progress_size_ < 2 * threads) {
     progress_ = std::make_unique<std::atomic<int>[]>(2 * threads);
@@ -529,12 +546,30 @@ void SgmAggregator::HorizontalStrip(const CensusPlanes& left, const CensusPlanes
 
 void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool down) {
   const int w = problem.width, h = problem.height, lanes = problem.lanes, chunks = lanes / kSgmLanes;
-  const int x0 = static_cast<int>(static_cast<long>(strip) * w / strips);
-  const int x1 = static_cast<int>(static_cast<long>(strip + 1) * w / strips);
+  const int x0 = StripX0(w, strip, strips), x1 = StripX0(w, strip + 1, strips);
   const bool diagonals = problem.paths == 8;
   std::atomic<int>* progress = progress_.get() + (down ? 0 : strips);
   const int dir = down ? 0 : 1;
-  const auto rows = [&](int path, int parity) -> PathRows& { return vertical_[(dir * 3 + path) * 2 + parity]; };
+  // Each strip's own path rows, [strip][down/up][path][parity], with slots
+  // for columns x0 - 1 .. x1 (the two outer ones 255: path starts, or the
+  // neighbour's border column, read from the neighbour's rows).
+  const auto rows = [&](int s, int path, int parity) -> PathRows& {
+    return vertical_[((static_cast<size_t>(s) * 2 + dir) * 3 + path) * 2 + parity];
+  };
+  const auto slot = [&](PathRows& r, int s, int x) {
+    return r.values.data() + (x - StripX0(w, s, strips) + 1) * slot_stride_ + slot_pad_;
+  };
+  const auto minimum = [&](PathRows& r, int s, int x) {
+    return r.minima.data() + (x - StripX0(w, s, strips) + 1) * 16;
+  };
+  // The sweep starts from "row -1": every path value 255. The neighbours
+  // read these rows only once this strip has done its first row.
+  for (int path = 0; path < 3; ++path)
+    for (int parity = 0; parity < 2; ++parity) {
+      PathRows& r = rows(strip, path, parity);
+      std::fill(r.values.begin(), r.values.end(), uint8_t{255});
+      std::fill(r.minima.begin(), r.minima.end(), uint8_t{255});
+    }
   const auto wait_for = [&](int neighbour, int rows_done) {
     while (progress[neighbour].load(std::memory_order_acquire) < rows_done) std::this_thread::yield();
   };
@@ -551,12 +586,18 @@ void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool
       if (strip < strips - 1) wait_for(strip + 1, i);
     }
     const int parity = i & 1;
-    PathRows& v_prev = rows(0, parity ^ 1);
-    PathRows& v_cur = rows(0, parity);
-    PathRows& a_prev = rows(1, parity ^ 1);
-    PathRows& a_cur = rows(1, parity);
-    PathRows& b_prev = rows(2, parity ^ 1);
-    PathRows& b_cur = rows(2, parity);
+    PathRows& v_prev = rows(strip, 0, parity ^ 1);
+    PathRows& v_cur = rows(strip, 0, parity);
+    PathRows& a_prev = rows(strip, 1, parity ^ 1);
+    PathRows& a_cur = rows(strip, 1, parity);
+    PathRows& b_prev = rows(strip, 2, parity ^ 1);
+    PathRows& b_cur = rows(strip, 2, parity);
+    // Where the diagonals' previous pixel lies in a neighbouring strip
+    // (after the first row), its rows hold it.
+    const int left_strip = strip > 0 && i > 0 ? strip - 1 : strip;
+    const int right_strip = strip < strips - 1 && i > 0 ? strip + 1 : strip;
+    PathRows& a_prev_left = rows(left_strip, 1, parity ^ 1);
+    PathRows& b_prev_right = rows(right_strip, 2, parity ^ 1);
     const uint8_t* g = problem.guide + y * problem.guide_step;
     // On the first row every previous pixel is a path start (all 255):
     // gradient 0 and band offset 0, as in the reference.
@@ -569,10 +610,10 @@ void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool
       const uint8_t* cost = cost_row + x * lanes;
       // Straight up or down: previous pixel (x, yq).
       const int o = band ? BandOffset(band[x] - band_q[x], lanes) : 0;
-      PathStep(Slot(v_prev, x), o, Minimum(v_prev, x), vp1, p2 + 16 * std::abs(g[x] - gq[x]), cost,
-               Slot(v_cur, x), Minimum(v_cur, x), chunks);
+      PathStep(slot(v_prev, strip, x), o, minimum(v_prev, strip, x), vp1, p2 + 16 * std::abs(g[x] - gq[x]), cost,
+               slot(v_cur, strip, x), minimum(v_cur, strip, x), chunks);
       if (!diagonals) {
-        AddToSum(sum_row + x * lanes, down, Slot(v_cur, x), nullptr, nullptr, chunks);
+        AddToSum(sum_row + x * lanes, down, slot(v_cur, strip, x), nullptr, nullptr, chunks);
         continue;
       }
       // Diagonals: previous pixels (x - 1, yq) and (x + 1, yq); past the
@@ -586,11 +627,16 @@ void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool
         if (band) ob = BandOffset(band[x] - band_q[x + 1], lanes);
         gb = std::abs(g[x] - gq[x + 1]);
       }
-      PathStep(Slot(a_prev, x - 1), oa, Minimum(a_prev, x - 1), vp1, p2 + 16 * ga, cost, Slot(a_cur, x),
-               Minimum(a_cur, x), chunks);
-      PathStep(Slot(b_prev, x + 1), ob, Minimum(b_prev, x + 1), vp1, p2 + 16 * gb, cost, Slot(b_cur, x),
-               Minimum(b_cur, x), chunks);
-      AddToSum(sum_row + x * lanes, down, Slot(v_cur, x), Slot(a_cur, x), Slot(b_cur, x), chunks);
+      PathRows& ap = x == x0 ? a_prev_left : a_prev;
+      const int as = x == x0 ? left_strip : strip;
+      PathRows& bp = x == x1 - 1 ? b_prev_right : b_prev;
+      const int bs = x == x1 - 1 ? right_strip : strip;
+      PathStep(slot(ap, as, x - 1), oa, minimum(ap, as, x - 1), vp1, p2 + 16 * ga, cost, slot(a_cur, strip, x),
+               minimum(a_cur, strip, x), chunks);
+      PathStep(slot(bp, bs, x + 1), ob, minimum(bp, bs, x + 1), vp1, p2 + 16 * gb, cost, slot(b_cur, strip, x),
+               minimum(b_cur, strip, x), chunks);
+      AddToSum(sum_row + x * lanes, down, slot(v_cur, strip, x), slot(a_cur, strip, x), slot(b_cur, strip, x),
+               chunks);
     }
     progress[strip].store(i + 1, std::memory_order_release);
   }
@@ -626,13 +672,7 @@ void SgmAggregator::Run(const CensusPlanes& left, const CensusPlanes& right, con
         CostRows(left, right, problem, t, y, rows, cost_rows);
       }
     });
-    // The sweeps start from "row -1": every path value 255.
-    for (PathRows& r : vertical_) {
-      std::fill(r.values.begin(), r.values.end(), uint8_t{255});
-      std::fill(r.minima.begin(), r.minima.end(), uint8_t{255});
-    }
-    // Column strips at least 16 pixels wide; extra threads sit this one out.
-    const int strips = std::max(1, std::min(threads, w / 16));
+    const int strips = SweepStrips(w, threads);
     for (int i = 0; i < 2 * strips; ++i) progress_[i].store(0, std::memory_order_relaxed);
     pool.Run([&](int t) {
       if (t >= strips) return;

@@ -145,7 +145,7 @@ class SgmAggregator {
   std::vector<std::vector<uint8_t>> codes_;   // per thread: one row of interleaved left census codes
   std::vector<std::vector<uint8_t>> row_cost_;   // per thread: two cost rows (when there is no volume)
   std::vector<std::vector<uint16_t>> row_sum_;   // per thread: two rows of S (with a sink)
-  std::vector<PathRows> vertical_;    // [down/up][path 0..2][parity]
+  std::vector<PathRows> vertical_;    // [strip][down/up][path 0..2][parity], each strip's columns
   std::unique_ptr<std::atomic<int>[]> progress_;  // [down/up][strip]: rows finished
   int progress_size_ = 0;
 };
