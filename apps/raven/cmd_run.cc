@@ -48,6 +48,9 @@ struct RunFlags {
   std::string subpixel = "interpolated";
   bool fuse = false;
   double min_range_m = 2.0;
+  double max_range_m = RavenPipelineOptions{}.depth.max_z_m;
+  double road_margin_m = RavenPipelineOptions{}.depth.road_surface_max_height_m;
+  double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
   double max_error = 40.0;
   double max_uniqueness = 0.85;
   int bin_px = 0;
@@ -204,6 +207,17 @@ Command AddRunCommand(CLI::App& root) {
   app->add_option("--min-range-m", flags->min_range_m,
                   "Nearest range searched, metres: bounds the disparity search (default 2)")
       ->check(CLI::Range(0.1, 1000.0));
+  app->add_option("--max-range-m", flags->max_range_m,
+                  "World limit (A.4): windows ranged farther than this are dropped, metres (default 250)")
+      ->check(CLI::Range(1.0, 100000.0));
+  app->add_option("--min-disparity-px", flags->min_disparity_px,
+                  "World limit in the disparity: windows matched below this many pixels are too far to "
+                  "range and are dropped (default 1: at f s / 1 px, 74 m for the raven rig; 0: off)")
+      ->check(CLI::Range(0.0, 1000.0));
+  app->add_option("--road-margin-m", flags->road_margin_m,
+                  "Road-surface rejection (4.3.2): a window whose top edge is less than this above the "
+                  "ground is a marking on the road, metres; needs camera_height_m in the rig (default 0.8, 0: off)")
+      ->check(CLI::Range(0.0, 100.0));
   app->add_option("--max-error", flags->max_error,
                   "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")
       ->check(CLI::Range(0.1, 442.0));
@@ -322,6 +336,10 @@ Command AddRunCommand(CLI::App& root) {
     RavenPipelineOptions options;
     options.features.scheme = *ParseContrastScheme(f.scheme);
     options.min_range_m = f.min_range_m;
+    options.depth.max_z_m = std::max(f.max_range_m, options.depth.min_z_m + 0.1);
+    options.depth.min_disparity_px = f.min_disparity_px;
+    options.depth.reject_road_surface = f.road_margin_m > 0;
+    if (f.road_margin_m > 0) options.depth.road_surface_max_height_m = f.road_margin_m;
     options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);
     options.correspondence.max_error = f.max_error;

@@ -11,6 +11,7 @@ std::string DepthMappingOptions::Check() const {
   if (!(max_z_m > min_z_m)) return "max_z_m: must be > min_z_m";
   if (!(max_abs_x_m > 0)) return "max_abs_x_m: must be > 0";
   if (!std::isfinite(max_y_m)) return "max_y_m: must be finite";
+  if (!(min_disparity_px >= 0) || !std::isfinite(min_disparity_px)) return "min_disparity_px: must be >= 0";
   return {};
 }
 
@@ -67,7 +68,7 @@ MappedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
     }
   }
   if (p.z() < options.min_z_m || p.z() > options.max_z_m || std::abs(p.x()) > options.max_abs_x_m ||
-      p.y() > options.max_y_m) {
+      p.y() > options.max_y_m || disparity_px < options.min_disparity_px) {
     result.status = RangeStatus::kOutsideWorld;
   }
   return result;

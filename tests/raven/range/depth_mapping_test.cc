@@ -66,10 +66,28 @@ TEST(DepthMapping, NamedEdgeCases) {
   EXPECT_EQ(MapWindow(geometry, window, 500.0, {}).status, RangeStatus::kOutsideWorld);
 }
 
+// Below one pixel of disparity (74 m for this rig) a window is beyond the
+// world: its range is not known. Just above, it is kept; with the limit
+// off, a far window is ranged.
+TEST(DepthMapping, SubPixelDisparityIsBeyondTheWorld) {
+  const ViewAngleStereo geometry(ThesisRig());
+  const cv::Rect2d window(70, 56, 9, 6);  // near the horizon: inside the other limits at 150 m
+  EXPECT_EQ(MapWindow(geometry, window, 0.9, {}).status, RangeStatus::kOutsideWorld);
+  EXPECT_TRUE(MapWindow(geometry, window, 1.1, {}).ok());
+  DepthMappingOptions off;
+  off.min_disparity_px = 0;
+  const MappedWindow far = MapWindow(geometry, window, 0.5, off);
+  ASSERT_TRUE(far.ok());
+  EXPECT_GT(far.position_m.z(), 140.0);
+}
+
 TEST(DepthMapping, OptionsCheckNamesTheField) {
   DepthMappingOptions o;
   o.max_z_m = 0.1;
   EXPECT_NE(o.Check().find("max_z_m"), std::string::npos);
+  DepthMappingOptions d;
+  d.min_disparity_px = -1;
+  EXPECT_NE(d.Check().find("min_disparity_px"), std::string::npos);
 }
 
 }  // namespace
