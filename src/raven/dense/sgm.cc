@@ -556,12 +556,11 @@ void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool
   const auto rows = [&](int s, int path, int parity) -> PathRows& {
     return vertical_[((static_cast<size_t>(s) * 2 + dir) * 3 + path) * 2 + parity];
   };
-  const auto slot = [&](PathRows& r, int s, int x) {
-    return r.values.data() + (x - StripX0(w, s, strips) + 1) * slot_stride_ + slot_pad_;
+  // Slot and minimum of column x in rows whose strip starts at column origin.
+  const auto slot = [&](PathRows& r, int origin, int x) {
+    return r.values.data() + (x - origin + 1) * slot_stride_ + slot_pad_;
   };
-  const auto minimum = [&](PathRows& r, int s, int x) {
-    return r.minima.data() + (x - StripX0(w, s, strips) + 1) * 16;
-  };
+  const auto minimum = [&](PathRows& r, int origin, int x) { return r.minima.data() + (x - origin + 1) * 16; };
   // The sweep starts from "row -1": every path value 255. The neighbours
   // read these rows only once this strip has done its first row.
   for (int path = 0; path < 3; ++path)
@@ -598,6 +597,7 @@ void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool
     const int right_strip = strip < strips - 1 && i > 0 ? strip + 1 : strip;
     PathRows& a_prev_left = rows(left_strip, 1, parity ^ 1);
     PathRows& b_prev_right = rows(right_strip, 2, parity ^ 1);
+    const int left_origin = StripX0(w, left_strip, strips), right_origin = StripX0(w, right_strip, strips);
     const uint8_t* g = problem.guide + y * problem.guide_step;
     // On the first row every previous pixel is a path start (all 255):
     // gradient 0 and band offset 0, as in the reference.
@@ -610,10 +610,10 @@ void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool
       const uint8_t* cost = cost_row + x * lanes;
       // Straight up or down: previous pixel (x, yq).
       const int o = band ? BandOffset(band[x] - band_q[x], lanes) : 0;
-      PathStep(slot(v_prev, strip, x), o, minimum(v_prev, strip, x), vp1, p2 + 16 * std::abs(g[x] - gq[x]), cost,
-               slot(v_cur, strip, x), minimum(v_cur, strip, x), chunks);
+      PathStep(slot(v_prev, x0, x), o, minimum(v_prev, x0, x), vp1, p2 + 16 * std::abs(g[x] - gq[x]), cost,
+               slot(v_cur, x0, x), minimum(v_cur, x0, x), chunks);
       if (!diagonals) {
-        AddToSum(sum_row + x * lanes, down, slot(v_cur, strip, x), nullptr, nullptr, chunks);
+        AddToSum(sum_row + x * lanes, down, slot(v_cur, x0, x), nullptr, nullptr, chunks);
         continue;
       }
       // Diagonals: previous pixels (x - 1, yq) and (x + 1, yq); past the
@@ -628,14 +628,14 @@ void SgmAggregator::Sweep(const SgmProblem& problem, int strip, int strips, bool
         gb = std::abs(g[x] - gq[x + 1]);
       }
       PathRows& ap = x == x0 ? a_prev_left : a_prev;
-      const int as = x == x0 ? left_strip : strip;
+      const int as = x == x0 ? left_origin : x0;
       PathRows& bp = x == x1 - 1 ? b_prev_right : b_prev;
-      const int bs = x == x1 - 1 ? right_strip : strip;
-      PathStep(slot(ap, as, x - 1), oa, minimum(ap, as, x - 1), vp1, p2 + 16 * ga, cost, slot(a_cur, strip, x),
-               minimum(a_cur, strip, x), chunks);
-      PathStep(slot(bp, bs, x + 1), ob, minimum(bp, bs, x + 1), vp1, p2 + 16 * gb, cost, slot(b_cur, strip, x),
-               minimum(b_cur, strip, x), chunks);
-      AddToSum(sum_row + x * lanes, down, slot(v_cur, strip, x), slot(a_cur, strip, x), slot(b_cur, strip, x),
+      const int bs = x == x1 - 1 ? right_origin : x0;
+      PathStep(slot(ap, as, x - 1), oa, minimum(ap, as, x - 1), vp1, p2 + 16 * ga, cost, slot(a_cur, x0, x),
+               minimum(a_cur, x0, x), chunks);
+      PathStep(slot(bp, bs, x + 1), ob, minimum(bp, bs, x + 1), vp1, p2 + 16 * gb, cost, slot(b_cur, x0, x),
+               minimum(b_cur, x0, x), chunks);
+      AddToSum(sum_row + x * lanes, down, slot(v_cur, x0, x), slot(a_cur, x0, x), slot(b_cur, x0, x),
                chunks);
     }
     progress[strip].store(i + 1, std::memory_order_release);
