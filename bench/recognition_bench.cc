@@ -178,9 +178,12 @@ BENCHMARK(BM_NccBaselineObject)->Unit(benchmark::kMicrosecond)->Iterations(200);
 
 namespace {
 // The coarse-to-fine match alone, on signatures computed beforehand.
-void Matches(benchmark::State& state, bool hd) {
+void Matches(benchmark::State& state, bool hd, bool use_avx2 = true) {
   Fixture& f = GetFixture(hd);
-  rec::ObjectRecognizer recognizer(*f.library, rec::RecognizerOptions{});
+  rec::RecognizerOptions options;
+  options.use_avx2 = use_avx2;
+  rec::ObjectRecognizer recognizer(*f.library, options);
+  state.SetLabel(recognizer.kernels());
   std::vector<rec::Signature> sigs(f.objects.size());
   std::vector<int> sizes(f.objects.size());
   rec::SignatureWorkspace ws;
@@ -198,6 +201,12 @@ void Matches(benchmark::State& state, bool hd) {
 }
 void BM_Match(benchmark::State& state) { Matches(state, false); }
 void BM_Match_Hd(benchmark::State& state) { Matches(state, true); }
+// The same with the portable (4-lane, SSE2) kernels: the baseline of the
+// AVX2 + FMA ones (match_kernels.h), in the same process.
+void BM_Match_Portable(benchmark::State& state) { Matches(state, false, false); }
+void BM_Match_Hd_Portable(benchmark::State& state) { Matches(state, true, false); }
 BENCHMARK(BM_Match)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Match_Hd)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Match_Portable)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Match_Hd_Portable)->Unit(benchmark::kMicrosecond);
 }  // namespace

@@ -8,6 +8,7 @@ raven_add_library(raven_recognition
     object_library.cc
     library_file.cc
     object_recognizer.cc
+    match_kernels.cc
   PUBLIC_LINK_LIBS
     raven_io opencv_core opencv_imgproc opencv_imgcodecs nlohmann_json::nlohmann_json
 )

@@ -5,8 +5,6 @@
 #include <limits>
 #include <stdexcept>
 
-#include <opencv2/core/hal/intrin.hpp>
-
 namespace raven::recognition {
 
 std::string RecognizerOptions::Check() const {
@@ -35,6 +33,7 @@ ObjectRecognizer::ObjectRecognizer(ObjectLibrary library, const RecognizerOption
     throw std::invalid_argument("object library: " + e);
   mode_ = options.mode.value_or(library_.default_mode);
   threshold_scale_ = options.threshold_scale;
+  kernels_ = options.use_avx2 ? &BestMatchKernels() : &PortableMatchKernels();
   per_tile_ = ValuesPerTile(library_.signature.planes, library_.signature.chromaticity);
   float component[8];
   TileValueWeights(library_.signature.planes, library_.signature.chromaticity, library_.chromaticity_weight,
@@ -50,22 +49,34 @@ ObjectRecognizer::ObjectRecognizer(ObjectLibrary library, const RecognizerOption
                      [&](int x, int y) { return library_.views[x].size_px < library_.views[y].size_px; });
     ClassViews& cls = classes_[a];
     const SignatureLayout& layout = LayoutFor(static_cast<AspectClass>(a));
-    cls.stride = layout.total_tiles * per_tile_;
-    for (const int v : order[a]) {
-      const LibraryView& view = library_.views[v];
+    for (const SignatureLevel& level : layout.levels) {
+      cls.level_begin.push_back(cls.stride);
+      cls.level_n.push_back(PaddedLevelValues(level.tiles() * per_tile_));
+      cls.stride += LevelRowSpan(level.tiles() * per_tile_);
+    }
+    cls.values.assign(order[a].size() * cls.stride, 0.0f);
+    cls.weights.assign(order[a].size() * cls.stride, 0.0f);
+    for (size_t c = 0; c < order[a].size(); ++c) {
+      const LibraryView& view = library_.views[order[a][c]];
       const Signature& s = view.signature;
-      cls.view.push_back(v);
+      cls.view.push_back(order[a][c]);
       cls.size.push_back(view.size_px);
-      cls.values.insert(cls.values.end(), s.values.begin(), s.values.end());
       cls.label.push_back(view.label);
-      for (const SignatureLevel& level : layout.levels) {
+      float* values = cls.values.data() + c * cls.stride;
+      float* weights = cls.weights.data() + c * cls.stride;
+      for (size_t l = 0; l < layout.levels.size(); ++l) {
+        const SignatureLevel& level = layout.levels[l];
         double sum = 0.0;
         for (int i = level.first_tile; i < level.first_tile + level.tiles(); ++i) sum += s.coverage[i];
         const bool uniform = !(sum > 1e-9);  // as LevelDistance: the plain mean
         if (uniform) sum = level.tiles();
+        int k = cls.level_begin[l];
         for (int i = level.first_tile; i < level.first_tile + level.tiles(); ++i) {
-          const double c = uniform ? 1.0 : s.coverage[i];
-          for (int p = 0; p < per_tile_; ++p) cls.weights.push_back(static_cast<float>(component[p] * c / sum));
+          const double cover = uniform ? 1.0 : s.coverage[i];
+          for (int p = 0; p < per_tile_; ++p, ++k) {
+            values[k] = s.values[static_cast<size_t>(i) * per_tile_ + p];
+            weights[k] = static_cast<float>(component[p] * cover / sum);
+          }
         }
       }
     }
@@ -90,85 +101,46 @@ ObjectRecognizer::ObjectRecognizer(ObjectLibrary library, const RecognizerOption
     cls.coarse_inverse_threshold.resize(count * kNumSizeBands);
     for (size_t c = 0; c < count; ++c) {
       for (int k = 0; k < n; ++k) {
-        cls.coarse_values[k * count + c] = cls.values[c * cls.stride + k];
-        cls.coarse_weights[k * count + c] = cls.weights[c * cls.stride + k];
+        cls.coarse_values[k * count + c] = cls.values[c * cls.stride + cls.level_begin[0] + k];
+        cls.coarse_weights[k * count + c] = cls.weights[c * cls.stride + cls.level_begin[0] + k];
       }
       for (int b = 0; b < kNumSizeBands; ++b)
         cls.coarse_inverse_threshold[b * count + c] = inverse_threshold_[cls.label[c]][b][coarse.scale];
     }
+    cls.inverse_threshold.resize(count * kNumSizeBands * kNumScales);
+    for (size_t c = 0; c < count; ++c)
+      for (int b = 0; b < kNumSizeBands; ++b)
+        for (int sc = 0; sc < kNumScales; ++sc)
+          cls.inverse_threshold[(static_cast<size_t>(b) * kNumScales + sc) * count + c] =
+              inverse_threshold_[cls.label[c]][b][sc];
   }
   candidates_.reserve(library_.views.size());
   ratio_sum_.resize(library_.views.size());
+  int widest = 0;
+  for (const ClassViews& cls : classes_) widest = std::max(widest, cls.stride);
+  object_row_.resize(widest);
   // Warm the signature buffers for the largest class so that the first call
   // allocates only what a large box needs.
   signature_.values.reserve(static_cast<size_t>(LayoutFor(AspectClass::kSquare).total_tiles) * per_tile_);
   signature_.coverage.reserve(LayoutFor(AspectClass::kSquare).total_tiles);
 }
 
-namespace {
 
-// sum_i w_i |a_i - v_i|. Short sums (the coarsest level: one sub-image of 3
-// to 5 values, where most views are pruned) stay scalar; longer ones run
-// four lanes at a time (OpenCV universal intrinsics), since a scalar sum is
-// one chain of dependent adds at about 4 cycles per value.
-inline float WeightedL1(const float* w, const float* a, const float* v, int n) {
-  if (n < 8) {
-    float sum = 0.0f;
-    for (int i = 0; i < n; ++i) sum += w[i] * std::abs(a[i] - v[i]);
-    return sum;
-  }
-  int i = 0;
-  cv::v_float32x4 acc0 = cv::v_setzero_f32(), acc1 = cv::v_setzero_f32();
-  for (; i + 8 <= n; i += 8) {
-    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
-    acc1 = cv::v_fma(cv::v_load(w + i + 4), cv::v_abs(cv::v_load(a + i + 4) - cv::v_load(v + i + 4)), acc1);
-  }
-  for (; i + 4 <= n; i += 4)
-    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
-  float sum = cv::v_reduce_sum(acc0 + acc1);
-  for (; i < n; ++i) sum += w[i] * std::abs(a[i] - v[i]);
-  return sum;
+float ObjectRecognizer::LevelDistanceOf(const ClassViews& cls, int c, size_t level, const float* object) const {
+  const size_t offset = static_cast<size_t>(c) * cls.stride + cls.level_begin[level];
+  return kernels_->weighted_l1(cls.weights.data() + offset, object + cls.level_begin[level],
+                               cls.values.data() + offset, cls.level_n[level]);
 }
 
-// WeightedL1 times scale, or any value above 1 once the partial sum shows
-// that the whole would exceed 1: the terms are never negative, so a partial
-// sum only grows (float additions of non-negative terms never decrease it),
-// and a candidate is pruned exactly when the full ratio would be above 1.
-// A full sum adds its terms in WeightedL1's order, bit for bit.
-inline float BoundedRatio(const float* w, const float* a, const float* v, int n, float scale) {
-  if (n < 16) return WeightedL1(w, a, v, n) * scale;
-  int i = 0;
-  cv::v_float32x4 acc0 = cv::v_setzero_f32(), acc1 = cv::v_setzero_f32();
-  for (; i + 16 <= n; i += 16) {
-    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
-    acc1 = cv::v_fma(cv::v_load(w + i + 4), cv::v_abs(cv::v_load(a + i + 4) - cv::v_load(v + i + 4)), acc1);
-    acc0 = cv::v_fma(cv::v_load(w + i + 8), cv::v_abs(cv::v_load(a + i + 8) - cv::v_load(v + i + 8)), acc0);
-    acc1 = cv::v_fma(cv::v_load(w + i + 12), cv::v_abs(cv::v_load(a + i + 12) - cv::v_load(v + i + 12)), acc1);
-    if (i + 16 < n) {
-      const float partial = cv::v_reduce_sum(acc0 + acc1) * scale;
-      if (partial > 1.0f) return partial;
-    }
+void ObjectRecognizer::PadObject(const ClassViews& cls, const Signature& sig, MatchRow& row) const {
+  const SignatureLayout& layout = LayoutFor(sig.aspect);
+  if (row.size() < static_cast<size_t>(cls.stride)) row.resize(cls.stride);
+  std::fill(row.begin(), row.begin() + cls.stride, 0.0f);
+  for (size_t l = 0; l < layout.levels.size(); ++l) {
+    const SignatureLevel& level = layout.levels[l];
+    const auto first = sig.values.begin() + static_cast<ptrdiff_t>(level.first_tile) * per_tile_;
+    std::copy(first, first + level.tiles() * per_tile_, row.begin() + cls.level_begin[l]);
   }
-  if (i + 8 <= n) {
-    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
-    acc1 = cv::v_fma(cv::v_load(w + i + 4), cv::v_abs(cv::v_load(a + i + 4) - cv::v_load(v + i + 4)), acc1);
-    i += 8;
-  }
-  for (; i + 4 <= n; i += 4)
-    acc0 = cv::v_fma(cv::v_load(w + i), cv::v_abs(cv::v_load(a + i) - cv::v_load(v + i)), acc0);
-  float sum = cv::v_reduce_sum(acc0 + acc1);
-  for (; i < n; ++i) sum += w[i] * std::abs(a[i] - v[i]);
-  return sum * scale;
-}
-
-}  // namespace
-
-float ObjectRecognizer::LevelDistanceOf(const ClassViews& cls, int c, const SignatureLevel& level,
-                                        const float* object) const {
-  const size_t begin = static_cast<size_t>(level.first_tile) * per_tile_;
-  const size_t offset = static_cast<size_t>(c) * cls.stride + begin;
-  return WeightedL1(cls.weights.data() + offset, object + begin, cls.values.data() + offset,
-                    level.tiles() * per_tile_);
 }
 
 void ObjectRecognizer::Recognize(const cv::Mat& bgr, const cv::Rect& box, Recognition& out) {
@@ -215,44 +187,12 @@ void ObjectRecognizer::Recognize(const Signature& sig, int size_px, Recognition&
   size_t first_level = 0;
   if (cls.coarse_values_per_view < 8) {
     // The coarsest level, where every candidate in the size range is
-    // compared: four candidates at a time over the value-major copy. Each
-    // lane adds its terms in the order WeightedL1 does (its short, scalar
-    // case), so the ratios are the same to the bit.
-    const int n = cls.coarse_values_per_view;
+    // compared: several candidates at a time over the value-major copy.
     const size_t count = cls.view.size();
-    const float* object = sig.values.data();
-    const float* values = cls.coarse_values.data();
-    const float* weights = cls.coarse_weights.data();
-    const float* inverse = cls.coarse_inverse_threshold.data() + static_cast<size_t>(band) * count;
-    int c = first;
-#if CV_SIMD128
-    alignas(16) float ratios[4];
-    for (; c + 4 <= last; c += 4) {
-      cv::v_float32x4 sum = cv::v_setzero_f32();
-      for (int k = 0; k < n; ++k) {
-        const size_t at = static_cast<size_t>(k) * count + c;
-        sum = sum + cv::v_load(weights + at) * cv::v_abs(cv::v_setall_f32(object[k]) - cv::v_load(values + at));
-      }
-      cv::v_store(ratios, sum * cv::v_load(inverse + c));
-      for (int j = 0; j < 4; ++j)
-        if (ratios[j] <= 1.0f) {
-          candidates_[alive++] = c + j;
-          ratio_sum_[c + j] = ratios[j];
-        }
-    }
-#endif
-    for (; c < last; ++c) {
-      float sum = 0.0f;
-      for (int k = 0; k < n; ++k) {
-        const size_t at = static_cast<size_t>(k) * count + c;
-        sum += weights[at] * std::abs(object[k] - values[at]);
-      }
-      const float ratio = sum * inverse[c];
-      if (ratio <= 1.0f) {
-        candidates_[alive++] = c;
-        ratio_sum_[c] = ratio;
-      }
-    }
+    alive = static_cast<size_t>(kernels_->coarse_level(
+        cls.coarse_weights.data(), cls.coarse_values.data(),
+        cls.coarse_inverse_threshold.data() + static_cast<size_t>(band) * count, count, sig.values.data(),
+        cls.coarse_values_per_view, first, last, candidates_.data(), ratio_sum_.data()));
     out.survivors[0] = static_cast<int>(alive);
     first_level = 1;
   } else {
@@ -262,26 +202,14 @@ void ObjectRecognizer::Recognize(const Signature& sig, int size_px, Recognition&
     }
     alive = candidates_.size();
   }
+  if (first_level < layout.levels.size() && alive > 0) PadObject(cls, sig, object_row_);
   for (size_t l = first_level; l < layout.levels.size() && alive > 0; ++l) {
-    size_t kept = 0;
-    const SignatureLevel& level = layout.levels[l];
-    const int scale = level.scale;
-    const size_t begin = static_cast<size_t>(level.first_tile) * per_tile_;
-    const int n = level.tiles() * per_tile_;
-    const float* object = sig.values.data() + begin;
-    const float* weights = cls.weights.data() + begin;
-    const float* values = cls.values.data() + begin;
-    for (size_t i = 0; i < alive; ++i) {
-      const int c = candidates_[i];
-      const size_t offset = static_cast<size_t>(c) * cls.stride;
-      const float ratio =
-          BoundedRatio(weights + offset, object, values + offset, n, inverse_threshold_[cls.label[c]][band][scale]);
-      if (ratio <= 1.0f) {
-        candidates_[kept++] = c;
-        ratio_sum_[c] += ratio;
-      }
-    }
-    alive = kept;
+    const size_t begin = cls.level_begin[l];
+    const float* inverse =
+        cls.inverse_threshold.data() + (static_cast<size_t>(band) * kNumScales + layout.levels[l].scale) * cls.view.size();
+    alive = static_cast<size_t>(kernels_->prune_level(cls.weights.data() + begin, cls.values.data() + begin,
+                                                      cls.stride, object_row_.data() + begin, cls.level_n[l], inverse,
+                                                      candidates_.data(), static_cast<int>(alive), ratio_sum_.data()));
     out.survivors[l] = static_cast<int>(alive);
   }
   if (alive == 0) return;
@@ -303,11 +231,13 @@ void ObjectRecognizer::Margins(const Signature& sig, int size_px, LabelMargins& 
   const SignatureLayout& layout = LayoutFor(sig.aspect);
   const auto [first, last] = SizeRange(cls, size_px);
   const int band = SizeBand(size_px);
+  MatchRow row;
+  PadObject(cls, sig, row);
   for (int c = first; c < last; ++c) {
     double worst = 0.0;
-    for (const SignatureLevel& level : layout.levels)
-      worst = std::max(worst, static_cast<double>(LevelDistanceOf(cls, c, level, sig.values.data()) *
-                                                  inverse_threshold_[cls.label[c]][band][level.scale]));
+    for (size_t l = 0; l < layout.levels.size(); ++l)
+      worst = std::max(worst, static_cast<double>(LevelDistanceOf(cls, c, l, row.data()) *
+                                                  inverse_threshold_[cls.label[c]][band][layout.levels[l].scale]));
     // Margins are in units of the UNSCALED thresholds.
     worst *= threshold_scale_;
     const int label = library_.views[cls.view[c]].label;

@@ -11,9 +11,10 @@
 // (level distance / its threshold) names the object.
 //
 // Per object with the default five-sign library (1280 views; about 340 of
-// them in an object's size range, 50 left after the first level): about
-// 6 us of signature and 5 us of matching, CPU time on one core
-// (bench/recognition_bench.cc).
+// them in an object's size range at 160x120, 50 left after the first
+// level; 820 and 170 with the hd camera): about 5 us of signature and
+// 1.2 us of matching at 160x120, 7 and 8 us at hd, CPU time on one core
+// with the AVX2 kernels (bench/recognition_bench.cc; match_kernels.h).
 #pragma once
 
 #include <array>
@@ -24,6 +25,7 @@
 
 #include <opencv2/core.hpp>
 
+#include "raven/recognition/match_kernels.h"
 #include "raven/recognition/object_library.h"
 #include "raven/recognition/signature.h"
 
@@ -35,6 +37,9 @@ struct RecognizerOptions {
   // Multiplies every threshold: > 1 accepts more (fewer misses, more false
   // alarms), < 1 fewer. 1 = the thresholds leave-one-out training chose.
   double threshold_scale = 1.0;
+  // Use the AVX2 + FMA match kernels when the CPU has them
+  // (match_kernels.h); false: the portable ones (for comparison).
+  bool use_avx2 = true;
 
   std::string Check() const;
 };
@@ -102,15 +107,24 @@ class ObjectRecognizer {
   ThresholdMode mode() const { return mode_; }
   // The signature of the last Recognize/Margins call on an image.
   const Signature& last_signature() const { return signature_; }
+  // Which match kernels this recognizer runs ("avx2" or "portable").
+  const char* kernels() const { return kernels_->name; }
 
  private:
   struct ClassViews {
     std::vector<int> view;       // library view index per candidate, by increasing size
     std::vector<int> size;       // the views' size_px (sorted)
-    std::vector<float> values;   // candidate-major signature values
     std::vector<int> label;      // the views' labels
-    std::vector<float> weights;  // candidate-major weight per value: component * coverage / coverage sum
-    int stride = 0;              // values per candidate
+    // One row of stride values per candidate: per level, its signature
+    // values from level_begin[l] (a multiple of 8) on, padded with zeros to
+    // level_n[l] = PaddedLevelValues(tiles * values per tile) (match_kernels.h).
+    MatchRow values;
+    MatchRow weights;  // the same layout: component * coverage / coverage sum (0 in the padding)
+    std::vector<int> level_begin, level_n;
+    int stride = 0;
+    // 1 / (threshold * threshold_scale) of each candidate's label, per size
+    // band and scale: at (band * kNumScales + scale) * candidates + c.
+    std::vector<float> inverse_threshold;
     // The coarsest level's values and weights again, value-major (value k
     // of candidate c at k * candidates + c), and each candidate's
     // 1 / threshold there per size band (band * candidates + c): every
@@ -125,7 +139,9 @@ class ObjectRecognizer {
   // The candidates [first, last) of a class whose size matches size_px.
   std::pair<int, int> SizeRange(const ClassViews& cls, int size_px) const;
   // LevelDistance of candidate c at level: sum of weight * |a - b|.
-  float LevelDistanceOf(const ClassViews& cls, int c, const SignatureLevel& level, const float* object) const;
+  // object: the signature's values in a row of the class's layout (PadObject).
+  float LevelDistanceOf(const ClassViews& cls, int c, size_t level, const float* object) const;
+  void PadObject(const ClassViews& cls, const Signature& sig, MatchRow& row) const;
 
   ObjectLibrary library_;
   ThresholdMode mode_ = ThresholdMode::kPerScale;
@@ -134,11 +150,13 @@ class ObjectRecognizer {
   // 1 / (threshold * threshold_scale) per label, size band and scale.
   std::vector<std::array<std::array<float, kNumScales>, kNumSizeBands>> inverse_threshold_;
   int per_tile_ = 5;  // values per sub-image
+  const MatchKernels* kernels_ = nullptr;
   // Per-call buffers (sized once).
   SignatureWorkspace workspace_;
   Signature signature_;
   std::vector<int> candidates_;
   std::vector<float> ratio_sum_;
+  MatchRow object_row_;
 };
 
 }  // namespace raven::recognition

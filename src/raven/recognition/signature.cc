@@ -7,6 +7,12 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
+#include "raven/core/cpu_features.h"
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+#include <immintrin.h>
+#endif
+
 namespace raven::recognition {
 namespace {
 
@@ -263,27 +269,6 @@ void CheckInputs(const cv::Mat& image, const cv::Mat& mask, const cv::Rect& box)
                                 " image");
 }
 
-// Chromaticity of a tile: (sum B, sum R) / sum (B + G + R) of the warped
-// window (4 floats per pixel); neutral 1/3 for a black tile.
-void TileChromaticity(const std::vector<float>& warped, int width, int x0, int y0, int r, float* out) {
-  double sb = 0.0, sg = 0.0, sr = 0.0;
-  for (int y = 0; y < r; ++y) {
-    const float* p = warped.data() + (static_cast<size_t>(y0 + y) * width + x0) * 4;
-    for (int x = 0; x < r; ++x) {
-      sb += p[4 * x];
-      sg += p[4 * x + 1];
-      sr += p[4 * x + 2];
-    }
-  }
-  const double sum = sb + sg + sr;
-  if (!(sum > 1e-6)) {
-    out[0] = out[1] = static_cast<float>(1.0 / 3.0);
-    return;
-  }
-  out[0] = static_cast<float>(sb / sum);
-  out[1] = static_cast<float>(sr / sum);
-}
-
 // Mean mask coverage (lane 3 of the warped window) per tile.
 void TileCoverage(const SignatureLayout& layout, const std::vector<float>& warped,
                   std::vector<float>& coverage) {
@@ -300,6 +285,40 @@ void TileCoverage(const SignatureLayout& layout, const std::vector<float>& warpe
         // Clamped: the area weights of the warp sum to 1 only to float
         // rounding, so a fully covered tile can come out an ulp above 1.
         coverage[level.first_tile + ty * level.tiles_x + tx] = std::min(1.0f, sum * inv);
+      }
+  }
+}
+
+// Per tile of every level, the sums of the warped window's four lanes (B, G,
+// R and the mask coverage), 4 floats per tile: the finest level's from its
+// pixels, each coarser tile's from its four children (every level halves
+// the tile, Figure 3.14), so each pixel is read once and the sums run four
+// lanes wide. (Per-tile sums, as the reference signature and TileCoverage
+// take them, read every pixel once per level in scalar chains: at hd
+// sizes a fifth of the signature's time.)
+void TileLaneSums(const SignatureLayout& layout, const std::vector<float>& warped, std::vector<float>& sums) {
+  sums.resize(static_cast<size_t>(layout.total_tiles) * 4);
+  const SignatureLevel& finest = layout.levels.back();
+  const int p = finest.tile_px;
+  for (int ty = 0; ty < finest.tiles_y; ++ty)
+    for (int tx = 0; tx < finest.tiles_x; ++tx) {
+      cv::v_float32x4 acc = cv::v_setzero_f32();
+      for (int y = 0; y < p; ++y) {
+        const float* row = warped.data() + (static_cast<size_t>(ty * p + y) * layout.width_px + tx * p) * 4;
+        for (int x = 0; x < p; ++x) acc = acc + cv::v_load(row + 4 * x);
+      }
+      cv::v_store(sums.data() + static_cast<size_t>(finest.first_tile + ty * finest.tiles_x + tx) * 4, acc);
+    }
+  for (size_t l = layout.levels.size() - 1; l-- > 0;) {
+    const SignatureLevel& level = layout.levels[l];
+    const SignatureLevel& child = layout.levels[l + 1];
+    for (int ty = 0; ty < level.tiles_y; ++ty)
+      for (int tx = 0; tx < level.tiles_x; ++tx) {
+        const float* c0 = sums.data() + static_cast<size_t>(child.first_tile + 2 * ty * child.tiles_x + 2 * tx) * 4;
+        const float* c1 = c0 + static_cast<size_t>(child.tiles_x) * 4;
+        const cv::v_float32x4 acc =
+            (cv::v_load(c0) + cv::v_load(c0 + 4)) + (cv::v_load(c1) + cv::v_load(c1 + 4));
+        cv::v_store(sums.data() + static_cast<size_t>(level.first_tile + ty * level.tiles_x + tx) * 4, acc);
       }
   }
 }
@@ -391,6 +410,32 @@ void AccumulateBytes(const uint8_t* src, int n, float weight, float* acc) {
   for (; k < n; ++k) acc[k] += weight * src[k];
 }
 
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// The same 16 bytes at a time in 8-lane halves with fused multiply-adds
+// (cpu_features.h): the warp's vertical pass reads every box pixel, at hd
+// sizes (83 px signs) the signature's largest single loop.
+RAVEN_TARGET_AVX2 void AccumulateBytesAvx2(const uint8_t* src, int n, float weight, float* acc) {
+  int k = 0;
+  const __m256 w = _mm256_set1_ps(weight);
+  for (; k + 16 <= n; k += 16) {
+    const __m128i bytes = _mm_loadu_si128(reinterpret_cast<const __m128i*>(src + k));
+    const __m256 lo = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(bytes));
+    const __m256 hi = _mm256_cvtepi32_ps(_mm256_cvtepu8_epi32(_mm_srli_si128(bytes, 8)));
+    _mm256_storeu_ps(acc + k, _mm256_fmadd_ps(lo, w, _mm256_loadu_ps(acc + k)));
+    _mm256_storeu_ps(acc + k + 8, _mm256_fmadd_ps(hi, w, _mm256_loadu_ps(acc + k + 8)));
+  }
+  for (; k < n; ++k) acc[k] += weight * src[k];
+}
+#endif
+
+using AccumulateBytesFn = void (*)(const uint8_t*, int, float, float*);
+AccumulateBytesFn BestAccumulateBytes() {
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (CpuHasAvx2Fma()) return AccumulateBytesAvx2;
+#endif
+  return AccumulateBytes;
+}
+
 }  // namespace
 
 void WarpWindow(const cv::Mat& image, const cv::Mat& mask, const cv::Rect& box,
@@ -408,6 +453,7 @@ void WarpWindow(const cv::Mat& image, const cv::Mat& mask, const cv::Rect& box,
   // every box pixel; the horizontal one then reads only out_h rows. (The
   // other order read a 83-pixel box 16 times more in scalar code: at hd
   // sizes the warp was half the signature's time.)
+  static const AccumulateBytesFn accumulate = BestAccumulateBytes();
   ws.rows.assign(static_cast<size_t>(out_h) * n, 0.0f);
   ws.mask_rows.assign(has_mask ? static_cast<size_t>(out_h) * box.width : 0, 0.0f);
   size_t t = 0;
@@ -416,8 +462,8 @@ void WarpWindow(const cv::Mat& image, const cv::Mat& mask, const cv::Rect& box,
     float* macc = has_mask ? ws.mask_rows.data() + static_cast<size_t>(j) * box.width : nullptr;
     for (int k = 0; k < ws.count_y[j]; ++k, ++t) {
       const int y = box.y + ws.first_y[j] + k;
-      AccumulateBytes(image.ptr<uint8_t>(y) + 3 * box.x, n, ws.weight_y[t], acc);
-      if (macc) AccumulateBytes(mask.ptr<uint8_t>(y) + box.x, box.width, ws.weight_y[t] * (1.0f / 255.0f), macc);
+      accumulate(image.ptr<uint8_t>(y) + 3 * box.x, n, ws.weight_y[t], acc);
+      if (macc) accumulate(mask.ptr<uint8_t>(y) + box.x, box.width, ws.weight_y[t] * (1.0f / 255.0f), macc);
     }
   }
   // Without a mask the coverage is the product of the two passes' weight
@@ -465,7 +511,14 @@ void ComputeSignature(const cv::Mat& image, const cv::Mat& mask, const cv::Rect&
   out.aspect = aspect;
   out.planes = options.planes;
   out.chromaticity = options.chromaticity;
-  TileCoverage(layout, ws.warped, out.coverage);
+  TileLaneSums(layout, ws.warped, ws.tile_sums);
+  out.coverage.resize(layout.total_tiles);
+  for (const SignatureLevel& level : layout.levels) {
+    const float inv = 1.0f / static_cast<float>(level.tile_px * level.tile_px);
+    for (int t = level.first_tile; t < level.first_tile + level.tiles(); ++t)
+      // Clamped as in TileCoverage.
+      out.coverage[t] = std::min(1.0f, ws.tile_sums[4 * static_cast<size_t>(t) + 3] * inv);
+  }
 
   const int planes = PlaneCount(options.planes);
   const int per_tile = ValuesPerTile(options.planes, options.chromaticity);
@@ -497,12 +550,18 @@ void ComputeSignature(const cv::Mat& image, const cv::Mat& mask, const cv::Rect&
                                            ty * level.tile_px);
   }
   if (options.chromaticity)
-    for (const SignatureLevel& level : layout.levels)
-      for (int ty = 0; ty < level.tiles_y; ++ty)
-        for (int tx = 0; tx < level.tiles_x; ++tx)
-          TileChromaticity(ws.warped, layout.width_px, tx * level.tile_px, ty * level.tile_px, level.tile_px,
-                           out.values.data() +
-                               static_cast<size_t>(level.first_tile + ty * level.tiles_x + tx) * per_tile + planes);
+    for (int t = 0; t < layout.total_tiles; ++t) {
+      // (sum B, sum R) / sum (B + G + R); neutral 1/3 for a black tile.
+      const float* sum = ws.tile_sums.data() + 4 * static_cast<size_t>(t);
+      float* dst = out.values.data() + static_cast<size_t>(t) * per_tile + planes;
+      const float all = sum[0] + sum[1] + sum[2];
+      if (!(all > 1e-6f)) {
+        dst[0] = dst[1] = 1.0f / 3.0f;
+      } else {
+        dst[0] = sum[0] / all;
+        dst[1] = sum[2] / all;
+      }
+    }
 }
 
 double NominalFrequencyReference(const float* tile, int r, int stride, int step) {

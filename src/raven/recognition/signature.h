@@ -176,6 +176,7 @@ struct SignatureWorkspace {
   std::vector<float> weight_sum_x;        // per output column: the sum of its tap weights
   std::vector<float> warped;              // the warped window, 4 floats per pixel (B, G, R, mask)
   std::vector<float> gray;                // kGray: (B + G + R) / 3 of the warped window
+  std::vector<float> tile_sums;           // per tile of every level: sums of the warped B, G, R, mask
 };
 
 // The warp of step 2 on its own: resamples box of image (CV_8UC3 BGR, any

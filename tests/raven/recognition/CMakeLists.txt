@@ -5,6 +5,7 @@ raven_add_test(raven_recognition_test
     object_library_test.cc
     library_file_test.cc
     object_recognizer_test.cc
+    match_kernels_test.cc
     no_allocation_test.cc
     label_detections_test.cc
     ncc_baseline_test.cc

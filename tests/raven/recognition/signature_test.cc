@@ -209,7 +209,11 @@ TEST(Signature, FastPathMatchesTheReferenceDft) {
       for (size_t i = 0; i < fast.values.size(); ++i)
         worst = std::max(worst, std::abs(static_cast<double>(fast.values[i]) - reference.values[i]));
       EXPECT_LT(worst, 2e-5) << SignaturePlanesName(planes) << " box " << box;
-      EXPECT_EQ(fast.coverage, reference.coverage);
+      // The fast path sums coverage up the tile tree (TileLaneSums), the
+      // reference per tile: the same to float rounding.
+      ASSERT_EQ(fast.coverage.size(), reference.coverage.size());
+      for (size_t i = 0; i < fast.coverage.size(); ++i)
+        EXPECT_NEAR(fast.coverage[i], reference.coverage[i], 1e-6) << "tile " << i << " box " << box;
     }
   }
 }
