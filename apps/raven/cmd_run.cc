@@ -50,6 +50,7 @@ struct RunFlags {
   double min_range_m = 2.0;
   double max_range_m = RavenPipelineOptions{}.depth.max_z_m;
   double road_margin_m = RavenPipelineOptions{}.depth.road_surface_max_height_m;
+  double below_ground_px = RavenPipelineOptions{}.depth.below_ground_px;
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
   double max_error = 40.0;
   double max_uniqueness = 0.85;
@@ -218,6 +219,11 @@ Command AddRunCommand(CLI::App& root) {
                   "Road-surface rejection (4.3.2): a window whose top edge is less than this above the "
                   "ground is a marking on the road, metres; needs camera_height_m in the rig (default 0.8, 0: off)")
       ->check(CLI::Range(0.0, 100.0));
+  app->add_option("--below-ground-px", flags->below_ground_px,
+                  "World limit under the road: a window whose bottom edge, raised by this many pixels, is "
+                  "still below the ground at its range is dropped; needs camera_height_m in the rig "
+                  "(default 1, 0: off)")
+      ->check(CLI::Range(0.0, 1000.0));
   app->add_option("--max-error", flags->max_error,
                   "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")
       ->check(CLI::Range(0.1, 442.0));
@@ -340,6 +346,7 @@ Command AddRunCommand(CLI::App& root) {
     options.depth.min_disparity_px = f.min_disparity_px;
     options.depth.reject_road_surface = f.road_margin_m > 0;
     if (f.road_margin_m > 0) options.depth.road_surface_max_height_m = f.road_margin_m;
+    options.depth.below_ground_px = f.below_ground_px;
     options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);
     options.correspondence.max_error = f.max_error;

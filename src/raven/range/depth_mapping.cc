@@ -7,6 +7,8 @@ namespace raven {
 
 std::string DepthMappingOptions::Check() const {
   if (!(road_surface_max_height_m >= 0)) return "road_surface_max_height_m: must be >= 0";
+  if (!(below_ground_px >= 0) || !std::isfinite(below_ground_px))
+    return "below_ground_px: must be finite and >= 0 (0: off)";
   if (!(min_z_m > 0)) return "min_z_m: must be > 0";
   if (!(max_z_m > min_z_m)) return "max_z_m: must be > min_z_m";
   if (!(max_abs_x_m > 0)) return "max_abs_x_m: must be > 0";
@@ -64,6 +66,14 @@ MappedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
     const double top_y = at_depth(t).y();
     if (top_y < ground_y + options.road_surface_max_height_m) {
       result.status = RangeStatus::kRoadSurface;
+      return result;
+    }
+  }
+  if (options.below_ground_px > 0 && geometry.rig().camera_height_m) {
+    const Triangulation raised =
+        geometry.Triangulate(u_centre, bottom_edge - options.below_ground_px, disparity_px);
+    if (raised.status == TriangulationStatus::kOk && at_depth(raised).y() < -*geometry.rig().camera_height_m) {
+      result.status = RangeStatus::kOutsideWorld;
       return result;
     }
   }

@@ -39,6 +39,18 @@ struct DepthMappingOptions {
   // 1.27-1.67 for a limit of 70-80 m, the targets' confidence unchanged; 0:
   // off.
   double min_disparity_px = 1.0;
+  // The world limit under the road (A.4's y limit, from beneath; needs the
+  // rig's camera_height_m): nothing stands under the road, so a window
+  // whose bottom edge, raised by this many pixels, still lies below the
+  // ground plane at the window's range is outside the world - a patch of
+  // road or verge matched at too small a disparity, which puts it farther
+  // away and so lower than the road at its rows. The tolerance is in
+  // pixels since a standing object's bottom edge is off by a pixel of box
+  // at any range (metres grow with the range). Measured on the `raven`
+  // drives (seeds 1-3; phantoms per frame, targets' confidence): off 1.61,
+  // 0.932; 2 px 1.38; 1 px 1.14, 0.932; 0.5 px 1.05, 0.928 (the vehicle
+  // 1.00 -> 0.98). 0: off.
+  double below_ground_px = 1.0;
   std::string Check() const;
 };
 

@@ -62,6 +62,7 @@ StopGoPipeline::StopGoPipeline(const Rig& rig, const StopGoPipelineOptions& opti
   mapping_.max_abs_x_m = 1e12;
   mapping_.max_y_m = 1e12;
   mapping_.min_disparity_px = 0.0;  // its own world limits (A.4) validated the points already
+  mapping_.below_ground_px = 0.0;
 }
 
 void StopGoPipeline::Process(const cv::Mat& left, const cv::Mat& right, PipelineFrameResult& result) {

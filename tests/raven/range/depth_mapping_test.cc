@@ -81,6 +81,36 @@ TEST(DepthMapping, SubPixelDisparityIsBeyondTheWorld) {
   EXPECT_GT(far.position_m.z(), 140.0);
 }
 
+// A window standing on the road 10 m ahead has its bottom edge on the
+// ground row; the same window matched at half the disparity (20 m) would
+// reach far under the road there and is outside the world. One pixel of
+// box below the ground is tolerated; two are not.
+TEST(DepthMapping, NothingStandsUnderTheRoad) {
+  const Rig rig = ThesisRig();
+  const ViewAngleStereo geometry(rig);
+  const double z = 10.0, d = Fx(rig) * rig.baseline_m / z;
+  const double cy = 0.5 * (rig.image_height - 1);
+  const double ground_row = cy + 1.5 * Fy(rig) / z;  // the pixel row whose centre is on the ground
+  // 20 rows tall (1.25 m at 10 m: above the road margin), the bottom edge
+  // (pixel edge, MapWindow's convention) at bottom_edge.
+  const auto standing = [&](double bottom_edge) { return cv::Rect2d(60, bottom_edge + 0.5 - 20, 6, 20); };
+  EXPECT_TRUE(MapWindow(geometry, standing(ground_row), d, {}).ok());
+  EXPECT_TRUE(MapWindow(geometry, standing(ground_row + 0.9), d, {}).ok()) << "a pixel of box error";
+  EXPECT_EQ(MapWindow(geometry, standing(ground_row + 2), d, {}).status, RangeStatus::kOutsideWorld);
+  EXPECT_EQ(MapWindow(geometry, standing(ground_row), d / 2, {}).status, RangeStatus::kOutsideWorld)
+      << "too small a disparity: farther than the road at its bottom row";
+  DepthMappingOptions off;
+  off.below_ground_px = 0;
+  EXPECT_TRUE(MapWindow(geometry, standing(ground_row), d / 2, off).ok());
+  DepthMappingOptions lenient;
+  lenient.below_ground_px = 3;
+  EXPECT_TRUE(MapWindow(geometry, standing(ground_row + 2), d, lenient).ok());
+  // Without a known camera height there is no ground to be under.
+  Rig unknown = rig;
+  unknown.camera_height_m.reset();
+  EXPECT_TRUE(MapWindow(ViewAngleStereo(unknown), standing(ground_row), d / 2, {}).ok());
+}
+
 TEST(DepthMapping, OptionsCheckNamesTheField) {
   DepthMappingOptions o;
   o.max_z_m = 0.1;
@@ -88,6 +118,9 @@ TEST(DepthMapping, OptionsCheckNamesTheField) {
   DepthMappingOptions d;
   d.min_disparity_px = -1;
   EXPECT_NE(d.Check().find("min_disparity_px"), std::string::npos);
+  DepthMappingOptions g;
+  g.below_ground_px = -1;
+  EXPECT_NE(g.Check().find("below_ground_px"), std::string::npos);
 }
 
 }  // namespace
