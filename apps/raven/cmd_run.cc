@@ -51,6 +51,7 @@ struct RunFlags {
   double max_range_m = RavenPipelineOptions{}.depth.max_z_m;
   double road_margin_m = RavenPipelineOptions{}.depth.road_surface_max_height_m;
   double below_ground_px = RavenPipelineOptions{}.depth.below_ground_px;
+  double road_patch = RavenPipelineOptions{}.road_patch.fraction;
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
   double max_error = 40.0;
   double max_uniqueness = 0.85;
@@ -224,6 +225,11 @@ Command AddRunCommand(CLI::App& root) {
                   "still below the ground at its range is dropped; needs camera_height_m in the rig "
                   "(default 1, 0: off)")
       ->check(CLI::Range(0.0, 1000.0));
+  app->add_option("--road-patch", flags->road_patch,
+                  "Road-patch test: a window 6 px or taller whose lower half matches at a larger disparity "
+                  "than its upper half by more than this fraction of a flat road's step is road surface; "
+                  "needs camera_height_m in the rig (default 0.5, 0: off)")
+      ->check(CLI::Range(0.0, 100.0));
   app->add_option("--max-error", flags->max_error,
                   "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")
       ->check(CLI::Range(0.1, 442.0));
@@ -347,6 +353,7 @@ Command AddRunCommand(CLI::App& root) {
     options.depth.reject_road_surface = f.road_margin_m > 0;
     if (f.road_margin_m > 0) options.depth.road_surface_max_height_m = f.road_margin_m;
     options.depth.below_ground_px = f.below_ground_px;
+    options.road_patch.fraction = f.road_patch;
     options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);
     options.correspondence.max_error = f.max_error;

@@ -107,8 +107,8 @@ void CorrespondWindows(const cv::Mat& left, const cv::Mat& right, std::span<cons
   if (const std::string e = options.Check(); !e.empty())
     throw std::invalid_argument("CorrespondenceOptions: " + e);
   const cv::Rect image(0, 0, right.cols, right.rows);
-  const ColourBalance balance =
-      options.colour_balance ? EstimateColourBalance(left, right) : ColourBalance{};
+  workspace.balance = options.colour_balance ? EstimateColourBalance(left, right) : ColourBalance{};
+  const ColourBalance balance = workspace.balance;
   out.resize(windows.size());
   for (size_t i = 0; i < windows.size(); ++i) {
     const cv::Rect& w = windows[i];

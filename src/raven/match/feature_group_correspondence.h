@@ -74,6 +74,10 @@ ColourBalance EstimateColourBalance(const cv::Mat& left, const cv::Mat& right);
 struct CorrespondenceWorkspace {
   ColourBand window_band, search_band;
   ColourCrossWorkspace cross;
+  // The gains the last CorrespondWindows call used (EstimateColourBalance
+  // of its images, or unity without colour_balance), for further
+  // CorrespondWindow calls on the same pair.
+  ColourBalance balance;
 };
 
 // Corresponds every window (right-image pixels, inside the image) against

@@ -25,6 +25,7 @@ std::string RavenPipelineOptions::Check() const {
   if (std::string e = window_fit.Check(); !e.empty()) return "window_fit." + e;
   if (std::string e = correspondence.Check(); !e.empty()) return "correspondence." + e;
   if (!(min_range_m > 0)) return "min_range_m: must be > 0";
+  if (std::string e = road_patch.Check(); !e.empty()) return "road_patch." + e;
   if (!(duplicate_iou >= 0 && duplicate_iou <= 1)) return "duplicate_iou: must be in [0, 1]";
   if (!(zoom_bin_fraction > 0 && zoom_bin_fraction <= 1)) return "zoom_bin_fraction: must be in (0, 1]";
   if (!fuse_for_width)
@@ -214,6 +215,13 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       case RangeStatus::kOutsideWorld: ++result.counts.rejected_world; continue;
       case RangeStatus::kParallelRays:
       case RangeStatus::kBehindRig: ++result.counts.rejected_infinite; continue;
+    }
+    if (geometry_->rig().camera_height_m &&
+        IsRoadPatch(*left_used_, *right_used_, r.rect, r.disparity_px, geometry_->rig().baseline_m,
+                    *geometry_->rig().camera_height_m, options_.road_patch, options_.correspondence,
+                    correspondence_workspace_.balance, correspondence_workspace_, left_map)) {
+      ++result.counts.rejected_road;
+      continue;
     }
     Detection d;
     d.bbox = BoxPx{box.x, box.y, box.width, box.height};

@@ -25,6 +25,7 @@
 #include "raven/features/contrast_features.h"
 #include "raven/io/records.h"
 #include "raven/match/feature_group_correspondence.h"
+#include "raven/match/road_patch.h"
 #include "raven/pipeline/frame_pipeline.h"
 #include "raven/preprocess/registration.h"
 #include "raven/range/depth_mapping.h"
@@ -109,6 +110,10 @@ struct RavenPipelineOptions {
   FuseOptions fuse;                  // set from the image width when fuse_for_width
   bool fuse_for_width = true;
   DepthMappingOptions depth;
+  // The road-patch test (match/road_patch.h; needs the rig's
+  // camera_height_m) on every ranged window: patches of road are dropped
+  // as road surface.
+  RoadPatchOptions road_patch;
   std::string Check() const;
 };
 

@@ -125,7 +125,6 @@ ObjectRecognizer::ObjectRecognizer(ObjectLibrary library, const RecognizerOption
   signature_.coverage.reserve(LayoutFor(AspectClass::kSquare).total_tiles);
 }
 
-
 float ObjectRecognizer::LevelDistanceOf(const ClassViews& cls, int c, size_t level, const float* object) const {
   const size_t offset = static_cast<size_t>(c) * cls.stride + cls.level_begin[level];
   return kernels_->weighted_l1(cls.weights.data() + offset, object + cls.level_begin[level],
