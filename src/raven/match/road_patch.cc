@@ -13,10 +13,10 @@ std::string RoadPatchOptions::Check() const {
 }
 
 bool IsRoadPatch(const cv::Mat& left, const cv::Mat& right, const cv::Rect& window, double disparity_px,
-                 double baseline_m, double camera_height_m, const RoadPatchOptions& options,
-                 const CorrespondenceOptions& correspondence, const ColourBalance& balance,
-                 CorrespondenceWorkspace& workspace, const cv::Matx23d* left_from_aligned) {
-  if (!(options.fraction > 0) || !(camera_height_m > 0) || !(baseline_m > 0) ||
+                 double baseline_m, std::optional<double> camera_height_m, const RoadPatchOptions& options,
+                 const CorrespondenceOptions& correspondence, CorrespondenceWorkspace& workspace,
+                 const cv::Matx23d* left_from_aligned) {
+  if (!(options.fraction > 0) || !camera_height_m || !(*camera_height_m > 0) || !(baseline_m > 0) ||
       window.height < options.min_height_px || !std::isfinite(disparity_px))
     return false;
   const int half = window.height / 2;
@@ -25,6 +25,7 @@ bool IsRoadPatch(const cv::Mat& left, const cv::Mat& right, const cv::Rect& wind
   CorrespondenceOptions o = correspondence;
   o.min_disparity_px = std::max(0, static_cast<int>(std::floor(disparity_px)) - options.search_px);
   o.max_disparity_px = static_cast<int>(std::ceil(disparity_px)) + options.search_px;
+  const ColourBalance balance = workspace.balance;
   const WindowCorrespondence upper =
       CorrespondWindow(left, right, upper_rect, o, balance, workspace, left_from_aligned);
   if (upper.status != CorrespondenceStatus::kAccepted) return false;
@@ -32,7 +33,7 @@ bool IsRoadPatch(const cv::Mat& left, const cv::Mat& right, const cv::Rect& wind
       CorrespondWindow(left, right, lower_rect, o, balance, workspace, left_from_aligned);
   if (lower.status != CorrespondenceStatus::kAccepted) return false;
   // The flat road's step between the halves' centres, `half` rows apart.
-  const double road_step = baseline_m * half / camera_height_m;
+  const double road_step = baseline_m * half / *camera_height_m;
   return lower.disparity_px - upper.disparity_px > options.fraction * road_step;
 }
 

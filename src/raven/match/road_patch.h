@@ -26,6 +26,7 @@
 // flat road's step.
 #pragma once
 
+#include <optional>
 #include <string>
 
 #include <opencv2/core.hpp>
@@ -52,13 +53,15 @@ struct RoadPatchOptions {
 };
 
 // True when `window` (right-image pixels, inside the image) ranged at
-// disparity_px is a patch of road. left/right/correspondence/balance/
-// left_from_aligned: as for CorrespondWindow (the pass that ranged the
-// window). baseline_m and camera_height_m: the rig's; camera_height_m <= 0
-// or options.fraction == 0 turns the test off (false).
+// disparity_px is a patch of road. left/right/correspondence/
+// left_from_aligned: as for the CorrespondWindows pass that ranged the
+// window, whose workspace (and its colour balance) this reuses; a fresh
+// workspace matches with unit gains. baseline_m and camera_height_m: the
+// rig's; an unknown or non-positive camera height, or options.fraction ==
+// 0, turns the test off (false).
 bool IsRoadPatch(const cv::Mat& left, const cv::Mat& right, const cv::Rect& window, double disparity_px,
-                 double baseline_m, double camera_height_m, const RoadPatchOptions& options,
-                 const CorrespondenceOptions& correspondence, const ColourBalance& balance,
-                 CorrespondenceWorkspace& workspace, const cv::Matx23d* left_from_aligned = nullptr);
+                 double baseline_m, std::optional<double> camera_height_m, const RoadPatchOptions& options,
+                 const CorrespondenceOptions& correspondence, CorrespondenceWorkspace& workspace,
+                 const cv::Matx23d* left_from_aligned = nullptr);
 
 }  // namespace raven

@@ -216,10 +216,9 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       case RangeStatus::kParallelRays:
       case RangeStatus::kBehindRig: ++result.counts.rejected_infinite; continue;
     }
-    if (geometry_->rig().camera_height_m &&
-        IsRoadPatch(*left_used_, *right_used_, r.rect, r.disparity_px, geometry_->rig().baseline_m,
-                    *geometry_->rig().camera_height_m, options_.road_patch, options_.correspondence,
-                    correspondence_workspace_.balance, correspondence_workspace_, left_map)) {
+    if (IsRoadPatch(*left_used_, *right_used_, r.rect, r.disparity_px, geometry_->rig().baseline_m,
+                    geometry_->rig().camera_height_m, options_.road_patch, options_.correspondence,
+                    correspondence_workspace_, left_map)) {
       ++result.counts.rejected_road;
       continue;
     }

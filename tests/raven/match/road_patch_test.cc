@@ -42,10 +42,10 @@ Scene MakeScene() {
 }
 
 bool Patch(const Scene& s, const cv::Rect& window, double disparity, const RoadPatchOptions& options = {},
-          double camera_height = kCameraHeight) {
-  CorrespondenceWorkspace ws;
+          std::optional<double> camera_height = kCameraHeight) {
+  CorrespondenceWorkspace ws;  // unit colour gains
   return IsRoadPatch(s.left, s.right, window, disparity, kBaseline, camera_height, options, CorrespondenceOptions{},
-                     ColourBalance{}, ws);
+                     ws);
 }
 
 TEST(RoadPatch, ARoadPatchIsToldFromAStandingBox) {
@@ -67,6 +67,7 @@ TEST(RoadPatch, OffShortOrWithoutACameraHeightIsNeverARoadPatch) {
   off.fraction = 0;
   EXPECT_FALSE(Patch(s, road, RoadDisparity(84.5), off));
   EXPECT_FALSE(Patch(s, road, RoadDisparity(84.5), {}, 0.0));
+  EXPECT_FALSE(Patch(s, road, RoadDisparity(84.5), {}, std::nullopt));
   // Shorter than min_height_px (6): not tested.
   EXPECT_FALSE(Patch(s, cv::Rect(100, 82, 14, 5), RoadDisparity(84.5)));
   // A stricter test (the full road step and more) keeps it.
