@@ -9,23 +9,124 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
+#include "raven/core/cpu_features.h"
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+#include <immintrin.h>
+#endif
+
 namespace raven {
 namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
-// Columns of padding after the left green plane: the SAD search reads at
-// most 15 bytes past a row's last needed pixel (hi <= W - 1 - r - x).
-constexpr int kSadPad = 16;
+// Columns of padding after the left green plane, at least: the SAD search
+// reads at most 15 bytes past a row's last needed pixel (hi <= W - 1 - r - x),
+// and a Lucas-Kanade row reads `lanes` + 1 bytes from its first column.
+constexpr int kSadPad = 32;
 
-// Bilinear sample of an 8-bit plane; the caller keeps (x, y) inside
-// [0, cols - 1) x [0, rows - 1).
-inline float Bilinear(const cv::Mat& plane, double x, double y) {
-  const int x0 = static_cast<int>(x), y0 = static_cast<int>(y);
-  const float ax = static_cast<float>(x - x0), ay = static_cast<float>(y - y0);
-  const uint8_t* p = plane.ptr<uint8_t>(y0) + x0;
-  const uint8_t* q = p + plane.step[0];
-  return (1 - ay) * ((1 - ax) * p[0] + ax * p[1]) + ay * ((1 - ax) * q[0] + ax * q[1]);
+// One Lucas-Kanade iteration's sums over a left patch read on an unrotated
+// grid at a fractional offset (ax, ay) from `top_left`: every pixel shares
+// the four bilinear weights, so a template row is one vector of 8 floats
+// (7 pixels and a zero lane) per row. The sample and its square are summed
+// over the patch's columns only (`mask`); the gradients are zero past them.
+struct PatchSums {
+  float s = 0, ss = 0, gxs = 0, gys = 0;
+};
+
+using LkSumsFn = PatchSums (*)(const uint8_t*, size_t, float, float, const float*, const float*,
+                               const float*, int, int);
+
+// Any width (patch_radius other than 3), and the definition the vector
+// kernels are tested against.
+PatchSums LkPatchSumsScalar(const uint8_t* top_left, size_t step, float ax, float ay, const float* gx,
+                            const float* gy, const float* mask, int rows, int lanes) {
+  const float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
+  PatchSums out;
+  for (int i = 0; i < rows; ++i) {
+    const uint8_t* p = top_left + static_cast<size_t>(i) * step;
+    const uint8_t* q = p + step;
+    for (int j = 0; j < lanes; ++j) {
+      const float v = w00 * p[j] + w01 * p[j + 1] + w10 * q[j] + w11 * q[j + 1];
+      const size_t k = static_cast<size_t>(i) * lanes + j;
+      out.s += mask[j] * v;
+      out.ss += mask[j] * v * v;
+      out.gxs += gx[k] * v;
+      out.gys += gy[k] * v;
+    }
+  }
+  return out;
 }
+
+#if CV_SIMD128
+inline cv::v_float32x4 LoadFloat4(const uint8_t* p) {
+  return cv::v_cvt_f32(cv::v_reinterpret_as_s32(cv::v_load_expand_q(p)));
+}
+
+// 8 lanes as two 4-lane halves.
+PatchSums LkPatchSums8(const uint8_t* top_left, size_t step, float ax, float ay, const float* gx,
+                       const float* gy, const float* mask, int rows, int) {
+  const cv::v_float32x4 w00 = cv::v_setall_f32((1 - ax) * (1 - ay)), w01 = cv::v_setall_f32(ax * (1 - ay));
+  const cv::v_float32x4 w10 = cv::v_setall_f32((1 - ax) * ay), w11 = cv::v_setall_f32(ax * ay);
+  const cv::v_float32x4 m_lo = cv::v_load(mask), m_hi = cv::v_load(mask + 4);
+  cv::v_float32x4 s = cv::v_setzero_f32(), ss = s, sx = s, sy = s;
+  for (int i = 0; i < rows; ++i) {
+    const uint8_t* p = top_left + static_cast<size_t>(i) * step;
+    const uint8_t* q = p + step;
+    for (int h = 0; h < 2; ++h) {
+      const int o = 4 * h;
+      const cv::v_float32x4 v = w00 * LoadFloat4(p + o) + w01 * LoadFloat4(p + o + 1) +
+                                w10 * LoadFloat4(q + o) + w11 * LoadFloat4(q + o + 1);
+      const cv::v_float32x4 mv = (h == 0 ? m_lo : m_hi) * v;
+      s += mv;
+      ss += mv * v;
+      sx += cv::v_load(gx + 8 * i + o) * v;
+      sy += cv::v_load(gy + 8 * i + o) * v;
+    }
+  }
+  return {cv::v_reduce_sum(s), cv::v_reduce_sum(ss), cv::v_reduce_sum(sx), cv::v_reduce_sum(sy)};
+}
+#else
+PatchSums LkPatchSums8(const uint8_t* top_left, size_t step, float ax, float ay, const float* gx,
+                       const float* gy, const float* mask, int rows, int lanes) {
+  return LkPatchSumsScalar(top_left, step, ax, ay, gx, gy, mask, rows, lanes);
+}
+#endif
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+RAVEN_TARGET_AVX2 inline float HorizontalSum(__m256 v) {
+  const __m128 h = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
+  const __m128 d = _mm_add_ps(h, _mm_movehl_ps(h, h));
+  return _mm_cvtss_f32(_mm_add_ss(d, _mm_shuffle_ps(d, d, 1)));
+}
+
+RAVEN_TARGET_AVX2 inline __m256 LoadFloat8(const uint8_t* p) {
+  return _mm256_cvtepi32_ps(
+      _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
+}
+
+RAVEN_TARGET_AVX2 PatchSums LkPatchSums8Avx2(const uint8_t* top_left, size_t step, float ax, float ay,
+                                             const float* gx, const float* gy, const float* mask,
+                                             int rows, int) {
+  const __m256 w00 = _mm256_set1_ps((1 - ax) * (1 - ay)), w01 = _mm256_set1_ps(ax * (1 - ay));
+  const __m256 w10 = _mm256_set1_ps((1 - ax) * ay), w11 = _mm256_set1_ps(ax * ay);
+  const __m256 m = _mm256_loadu_ps(mask);
+  __m256 s = _mm256_setzero_ps(), ss = s, sx = s, sy = s;
+  for (int i = 0; i < rows; ++i) {
+    const uint8_t* p = top_left + static_cast<size_t>(i) * step;
+    const uint8_t* q = p + step;
+    __m256 v = _mm256_mul_ps(w00, LoadFloat8(p));
+    v = _mm256_fmadd_ps(w01, LoadFloat8(p + 1), v);
+    v = _mm256_fmadd_ps(w10, LoadFloat8(q), v);
+    v = _mm256_fmadd_ps(w11, LoadFloat8(q + 1), v);
+    const __m256 mv = _mm256_mul_ps(m, v);
+    s = _mm256_add_ps(s, mv);
+    ss = _mm256_fmadd_ps(mv, v, ss);
+    sx = _mm256_fmadd_ps(_mm256_loadu_ps(gx + 8 * i), v, sx);
+    sy = _mm256_fmadd_ps(_mm256_loadu_ps(gy + 8 * i), v, sy);
+  }
+  return {HorizontalSum(s), HorizontalSum(ss), HorizontalSum(sx), HorizontalSum(sy)};
+}
+#endif
 
 struct Fit {
   double intercept = 0, slope = 0;
@@ -59,6 +160,17 @@ Fit WeightedLine(const std::vector<RegistrationPoint>& pts, const std::vector<do
   return f;
 }
 
+
+LkSumsFn ChooseLkSums(int lanes, bool avx2) {
+  if (lanes != 8) return LkPatchSumsScalar;
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (avx2) return LkPatchSums8Avx2;
+#else
+  (void)avx2;
+#endif
+  return LkPatchSums8;
+}
+
 }  // namespace
 
 std::string PointRefinementOptions::Check() const {
@@ -79,115 +191,336 @@ std::string PointRefinementOptions::Check() const {
   return {};
 }
 
-void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right,
+namespace {
+
+// The template of a candidate, built when a round first needs it (a
+// candidate whose SAD match fails never does): the right image turned by
+// -roll about the point, T'(o) = T(R^-1 o), so that the left patch can be
+// read on an unrotated grid. To first order in the grid's displacement
+// d(o) = (R^-1 - I) o (under 0.2 px at the patch's corners for 3 degrees)
+// that is T + grad T . d, and its gradient is R grad T; the gradients are
+// central differences (inverse compositional Lucas-Kanade keeps them and
+// the Hessian fixed). Measured on the 124 sweep pairs against resampling
+// the turned grid bilinearly: the same roll error (0.043 deg rms). False
+// when the patch cannot be located (flat, or an edge without a corner).
+bool BuildTemplate(const cv::Mat& right, double cos_roll, double sin_roll, int r, int lanes,
+                   PointCandidate& cand, float* gxs, float* gys) {
+  const int side = 2 * r + 1;
+  const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(right.step[0]);
+  const float c = static_cast<float>(cos_roll), s = static_cast<float>(sin_roll);
+  float patch[31 * 31];
+  double sum = 0;
+  for (int i = 0; i < side; ++i) {
+    const uint8_t* row = right.ptr<uint8_t>(cand.y + i - r) + cand.x - r;
+    const float oi = static_cast<float>(i - r);
+    for (int j = 0; j < side; ++j) {
+      const float oj = static_cast<float>(j - r);
+      const float gx = 0.5f * (static_cast<float>(row[j + 1]) - static_cast<float>(row[j - 1]));
+      const float gy = 0.5f * (static_cast<float>(row[j + step]) - static_cast<float>(row[j - step]));
+      const float v = static_cast<float>(row[j]) + gx * ((c - 1) * oj + s * oi) +
+                      gy * (-s * oj + (c - 1) * oi);
+      patch[i * side + j] = v;
+      gxs[i * lanes + j] = c * gx - s * gy;
+      gys[i * lanes + j] = s * gx + c * gy;
+      sum += v;
+    }
+  }
+  cand.mean = sum / (static_cast<double>(side) * side);
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j) {
+      const double dev = patch[i * side + j] - cand.mean;
+      const double gx = gxs[i * lanes + j], gy = gys[i * lanes + j];
+      cand.variance += dev * dev;
+      cand.hxx += gx * gx;
+      cand.hxy += gx * gy;
+      cand.hyy += gy * gy;
+      cand.sum_gx += gx;
+      cand.sum_gy += gy;
+      cand.gx_dev += gx * dev;
+      cand.gy_dev += gy * dev;
+    }
+  cand.det = cand.hxx * cand.hyy - cand.hxy * cand.hxy;
+  return cand.det > 1e-6 * (cand.hxx + cand.hyy) * (cand.hxx + cand.hyy) &&
+         cand.variance > 1e-3 * side * side;
+}
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// BuildTemplate for 7x7 patches, a row of 8 lanes at a time (the eighth
+// masked), the sums in float vectors.
+RAVEN_TARGET_AVX2 bool BuildTemplate7Avx2(const cv::Mat& right, double cos_roll, double sin_roll,
+                                          const float* mask, PointCandidate& cand, float* gxs,
+                                          float* gys) {
+  constexpr int r = 3, side = 7;
+  const std::ptrdiff_t step = static_cast<std::ptrdiff_t>(right.step[0]);
+  const __m256 c = _mm256_set1_ps(static_cast<float>(cos_roll));
+  const __m256 s = _mm256_set1_ps(static_cast<float>(sin_roll));
+  const __m256 c1 = _mm256_set1_ps(static_cast<float>(cos_roll - 1));
+  const __m256 half = _mm256_set1_ps(0.5f);
+  const __m256 m = _mm256_loadu_ps(mask);
+  const __m256 oj = _mm256_setr_ps(-3, -2, -1, 0, 1, 2, 3, 4);
+  __m256 sv = _mm256_setzero_ps(), svv = sv, sxx = sv, sxy = sv, syy = sv, sx = sv, sy = sv, sxv = sv,
+         syv = sv;
+  for (int i = 0; i < side; ++i) {
+    const uint8_t* row = right.ptr<uint8_t>(cand.y + i - r) + cand.x - r;
+    const __m256 oi = _mm256_set1_ps(static_cast<float>(i - r));
+    const __m256 centre = LoadFloat8(row);
+    const __m256 gx0 = _mm256_mul_ps(half, _mm256_sub_ps(LoadFloat8(row + 1), LoadFloat8(row - 1)));
+    const __m256 gy0 = _mm256_mul_ps(half, _mm256_sub_ps(LoadFloat8(row + step), LoadFloat8(row - step)));
+    // T + grad T . d, d = ((c - 1) oj + s oi, -s oj + (c - 1) oi).
+    const __m256 dx = _mm256_fmadd_ps(c1, oj, _mm256_mul_ps(s, oi));
+    const __m256 dy = _mm256_fmsub_ps(c1, oi, _mm256_mul_ps(s, oj));
+    const __m256 v = _mm256_mul_ps(m, _mm256_fmadd_ps(gx0, dx, _mm256_fmadd_ps(gy0, dy, centre)));
+    // R grad T, zero on the masked lane.
+    const __m256 gx = _mm256_mul_ps(m, _mm256_fmsub_ps(c, gx0, _mm256_mul_ps(s, gy0)));
+    const __m256 gy = _mm256_mul_ps(m, _mm256_fmadd_ps(s, gx0, _mm256_mul_ps(c, gy0)));
+    _mm256_storeu_ps(gxs + 8 * i, gx);
+    _mm256_storeu_ps(gys + 8 * i, gy);
+    sv = _mm256_add_ps(sv, v);
+    svv = _mm256_fmadd_ps(v, v, svv);
+    sxx = _mm256_fmadd_ps(gx, gx, sxx);
+    sxy = _mm256_fmadd_ps(gx, gy, sxy);
+    syy = _mm256_fmadd_ps(gy, gy, syy);
+    sx = _mm256_add_ps(sx, gx);
+    sy = _mm256_add_ps(sy, gy);
+    sxv = _mm256_fmadd_ps(gx, v, sxv);
+    syv = _mm256_fmadd_ps(gy, v, syv);
+  }
+  const double n = side * side;
+  const double sum = HorizontalSum(sv);
+  cand.mean = sum / n;
+  cand.variance = HorizontalSum(svv) - sum * cand.mean;
+  cand.hxx = HorizontalSum(sxx);
+  cand.hxy = HorizontalSum(sxy);
+  cand.hyy = HorizontalSum(syy);
+  cand.sum_gx = HorizontalSum(sx);
+  cand.sum_gy = HorizontalSum(sy);
+  cand.gx_dev = HorizontalSum(sxv) - cand.mean * cand.sum_gx;
+  cand.gy_dev = HorizontalSum(syv) - cand.mean * cand.sum_gy;
+  cand.det = cand.hxx * cand.hyy - cand.hxy * cand.hxy;
+  return cand.det > 1e-6 * (cand.hxx + cand.hyy) * (cand.hxx + cand.hyy) && cand.variance > 1e-3 * n;
+}
+#endif
+
+}  // namespace
+
+void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double roll_deg,
                                const PointRefinementOptions& o, PointRefinementWorkspace& ws) {
   if (left.type() != CV_8UC3 || right.type() != CV_8UC3 || left.size() != right.size())
     throw std::invalid_argument("PrepareRegistrationPoints: need two CV_8UC3 images of one size");
   if (const std::string e = o.Check(); !e.empty())
     throw std::invalid_argument("PointRefinementOptions." + e);
+  const int W = right.cols, H = right.rows, r = o.patch_radius, side = 2 * r + 1;
+  ws.lanes = (side + 7) / 8 * 8;
+  const int lanes = ws.lanes;
   // Green carries most of the luminance of a Bayer camera and needs no
   // conversion: one channel out of three.
-  // The left plane is padded on the right by kSadPad columns so that the
-  // SAD search's vector loads never leave the buffer (and need no tail).
-  ws.left_padded.create(left.rows, left.cols + kSadPad, CV_8UC1);
-  ws.left_padded.colRange(left.cols, left.cols + kSadPad).setTo(0);
+  // The left plane is padded on the right so that the SAD search's and the
+  // Lucas-Kanade rows' vector loads never leave the buffer (and need no
+  // tail).
+  const int pad = std::max(kSadPad, lanes + 1);
+  ws.left_padded.create(left.rows, left.cols + pad, CV_8UC1);
+  ws.left_padded.colRange(left.cols, left.cols + pad).setTo(0);
   ws.left_green = ws.left_padded.colRange(0, left.cols);
   cv::extractChannel(left, ws.left_green, 1);
   cv::extractChannel(right, ws.right_green, 1);
   ws.candidates.clear();
   ws.rounds = 0;
+  ws.last_valid = false;
+  ws.avx2 = o.use_avx2 && CpuHasAvx2Fma();
   const cv::Mat& R = ws.right_green;
-  const int W = right.cols, H = right.rows, r = o.patch_radius, side = 2 * r + 1;
-  const size_t area = static_cast<size_t>(side) * side;
   const size_t cells = static_cast<size_t>(o.grid_rows) * o.grid_cols;
-  ws.patch.resize(cells * area);
-  ws.grad_x.resize(cells * area);
-  ws.grad_y.resize(cells * area);
-  ws.sample.resize(area);
-  if (W < 2 * r + 6 || H < 2 * r + 6) return;
+  const size_t area = static_cast<size_t>(side) * lanes;
+  ws.grad_x.assign(cells * area, 0.0f);
+  ws.grad_y.assign(cells * area, 0.0f);
+  ws.lane_mask.assign(lanes, 0.0f);
+  std::fill(ws.lane_mask.begin(), ws.lane_mask.begin() + side, 1.0f);
+  // The template's central differences reach r + 1 pixels from the point.
+  ws.template_cos = std::cos(roll_deg * kDegToRad);
+  ws.template_sin = std::sin(roll_deg * kDegToRad);
   const int margin = r + 1;
+  if (W < 2 * margin + 4 || H < 2 * margin + 4) return;
+
+  // Candidate search: the pixel of each cell whose weaker central-difference
+  // gradient is largest, the first in raster order on ties. Per band of
+  // cell rows, the gradient score of each row is computed 16 pixels at a
+  // time and kept per column as its maximum and the first row reaching it;
+  // then each cell takes the best of its columns.
+  ws.score.assign(W, 0);
+  ws.best_score.assign(W, 0);
+  ws.best_row.assign(W, 0);
   for (int gr = 0; gr < o.grid_rows; ++gr) {
+    const int y0 = std::max(margin, gr * H / o.grid_rows);
+    const int y1 = std::min(H - margin - 1, (gr + 1) * H / o.grid_rows);
+    // A column that never beats 0 keeps the band's first row: the first
+    // row reaching its maximum.
+    std::fill(ws.best_score.begin(), ws.best_score.end(), uint8_t{0});
+    std::fill(ws.best_row.begin(), ws.best_row.end(), y0);
+    for (int y = y0; y < y1; ++y) {
+      const uint8_t* row = R.ptr<uint8_t>(y);
+      const uint8_t* up = R.ptr<uint8_t>(y - 1);
+      const uint8_t* down = R.ptr<uint8_t>(y + 1);
+      uint8_t* sc = ws.score.data();
+      int x = 1;
+#if CV_SIMD128
+      for (; x + 16 <= W - 1; x += 16) {
+        const cv::v_uint8x16 gx = cv::v_absdiff(cv::v_load(row + x + 1), cv::v_load(row + x - 1));
+        const cv::v_uint8x16 gy = cv::v_absdiff(cv::v_load(down + x), cv::v_load(up + x));
+        cv::v_store(sc + x, cv::v_min(gx, gy));
+      }
+#endif
+      for (; x < W - 1; ++x)
+        sc[x] = static_cast<uint8_t>(
+            std::min(std::abs(row[x + 1] - row[x - 1]), std::abs(down[x] - up[x])));
+      // Branch-free, so that the compiler vectorises it.
+      uint8_t* bs = ws.best_score.data();
+      int* br = ws.best_row.data();
+      for (int xx = margin; xx < W - margin; ++xx) {
+        const bool better = sc[xx] > bs[xx];
+        bs[xx] = better ? sc[xx] : bs[xx];
+        br[xx] = better ? y : br[xx];
+      }
+    }
     for (int gc = 0; gc < o.grid_cols; ++gc) {
       const int x0 = std::max(margin, gc * W / o.grid_cols);
       const int x1 = std::min(W - margin - 1, (gc + 1) * W / o.grid_cols);
-      const int y0 = std::max(margin, gr * H / o.grid_rows);
-      const int y1 = std::min(H - margin - 1, (gr + 1) * H / o.grid_rows);
       int best = -1, bx = 0, by = 0;
-      for (int y = y0; y < y1; ++y) {
-        const uint8_t* row = R.ptr<uint8_t>(y);
-        const uint8_t* up = R.ptr<uint8_t>(y - 1);
-        const uint8_t* down = R.ptr<uint8_t>(y + 1);
-        for (int x = x0; x < x1; ++x) {
-          const int gx = std::abs(row[x + 1] - row[x - 1]);
-          const int gy = std::abs(down[x] - up[x]);
-          const int score = std::min(gx, gy);
-          if (score > best) {
-            best = score;
-            bx = x;
-            by = y;
-          }
+      for (int x = x0; x < x1; ++x) {
+        const int v = ws.best_score[x];
+        if (v > best || (v == best && ws.best_row[x] < by)) {
+          best = v;
+          bx = x;
+          by = ws.best_row[x];
         }
       }
       if (best < o.min_gradient) continue;
 
-      // The template: the right patch and its gradients (inverse
-      // compositional Lucas-Kanade keeps them and the Hessian fixed).
-      PointCandidate c;
-      c.x = bx;
-      c.y = by;
-      c.offset = ws.candidates.size() * area;
-      float* patch = &ws.patch[c.offset];
-      float* gxs = &ws.grad_x[c.offset];
-      float* gys = &ws.grad_y[c.offset];
-      for (int i = -r; i <= r; ++i) {
-        const uint8_t* row = R.ptr<uint8_t>(by + i);
-        const uint8_t* up = R.ptr<uint8_t>(by + i - 1);
-        const uint8_t* down = R.ptr<uint8_t>(by + i + 1);
-        for (int j = -r; j <= r; ++j) {
-          const size_t k = static_cast<size_t>(i + r) * side + (j + r);
-          patch[k] = row[bx + j];
-          gxs[k] = 0.5f * (row[bx + j + 1] - row[bx + j - 1]);
-          gys[k] = 0.5f * (down[bx + j] - up[bx + j]);
-          c.mean += patch[k];
-        }
-      }
-      c.mean /= area;
-      for (size_t k = 0; k < area; ++k) {
-        c.variance += (patch[k] - c.mean) * (patch[k] - c.mean);
-        c.hxx += gxs[k] * gxs[k];
-        c.hxy += gxs[k] * gys[k];
-        c.hyy += gys[k] * gys[k];
-      }
-      c.det = c.hxx * c.hyy - c.hxy * c.hxy;
-      if (!(c.det > 1e-6 * (c.hxx + c.hyy) * (c.hxx + c.hyy)) || c.variance <= 0) continue;
-      ws.candidates.push_back(c);
+      PointCandidate cand;
+      cand.x = bx;
+      cand.y = by;
+      cand.offset = ws.candidates.size() * area;
+      ws.candidates.push_back(cand);
     }
   }
 }
 
 namespace {
 
-// SAD of the template row pixels against the left row for every disparity
-// of [lo, lo + n): sad[d - lo] += |a[j] - b[j + d - lo]| over the patch,
-// vectorised across disparities (16 at a time).
-void AccumulateSad(const uint8_t* a, const uint8_t* b, int side, int n, uint16_t* sad) {
-  for (int j = 0; j < side; ++j) {
-    const uint8_t av = a[j];
-    const uint8_t* bj = b + j;
+// The template's pixels for the SAD search, each repeated over a vector's
+// 16 lanes (loaded once per pixel, not broadcast per disparity block).
+void SplatTemplate(const uint8_t* a, size_t a_step, int side, uint8_t* splat) {
+  for (int i = 0; i < side; ++i)
+    for (int j = 0; j < side; ++j, splat += 16) {
+      const uint8_t v = a[static_cast<size_t>(i) * a_step + j];
 #if CV_SIMD128
-    // Whole vectors only: the buffers are padded (kSadPad) past n.
-    const cv::v_uint8x16 va = cv::v_setall_u8(av);
-    for (int d = 0; d < n; d += 16) {
-      const cv::v_uint8x16 diff = cv::v_absdiff(va, cv::v_load(bj + d));
-      cv::v_uint16x8 lo16, hi16;
-      cv::v_expand(diff, lo16, hi16);
-      cv::v_store(sad + d, cv::v_load(sad + d) + lo16);
-      cv::v_store(sad + d + 8, cv::v_load(sad + d + 8) + hi16);
-    }
+      cv::v_store(splat, cv::v_setall_u8(v));
 #else
-    for (int d = 0; d < n; ++d) sad[d] = static_cast<uint16_t>(sad[d] + std::abs(av - bj[d]));
+      std::fill(splat, splat + 16, v);
 #endif
+    }
+}
+
+// SAD of the (2r+1)^2 template against the left rows for every disparity
+// of [lo, lo + n): sad[d - lo] = sum |a[i][j] - b[i][j + d - lo]|,
+// vectorised across disparities (16 at a time), each block's sums kept in
+// registers over the whole patch. `splat`: SplatTemplate's.
+void SadOverDisparities(const uint8_t* splat, const uint8_t* b, size_t b_step, int side, int n,
+                        uint16_t* sad) {
+#if CV_SIMD128
+  // Whole vectors only: the buffers are padded (kSadPad) past n.
+  for (int d = 0; d < n; d += 16) {
+    cv::v_uint16x8 lo16 = cv::v_setzero_u16(), hi16 = cv::v_setzero_u16();
+    const uint8_t* t = splat;
+    for (int i = 0; i < side; ++i) {
+      const uint8_t* br = b + static_cast<size_t>(i) * b_step + d;
+      for (int j = 0; j < side; ++j, t += 16) {
+        const cv::v_uint8x16 diff = cv::v_absdiff(cv::v_load(t), cv::v_load(br + j));
+        cv::v_uint16x8 l, h;
+        cv::v_expand(diff, l, h);
+        lo16 += l;  // saturating: a patch of 31^2 cannot wrap
+        hi16 += h;
+      }
+    }
+    cv::v_store(sad + d, lo16);
+    cv::v_store(sad + d + 8, hi16);
   }
+#else
+  std::fill(sad, sad + n, uint16_t{0});
+  const uint8_t* t = splat;
+  for (int i = 0; i < side; ++i) {
+    const uint8_t* br = b + static_cast<size_t>(i) * b_step;
+    for (int j = 0; j < side; ++j, t += 16)
+      for (int d = 0; d < n; ++d)
+        sad[d] = static_cast<uint16_t>(std::min(65535, sad[d] + std::abs(t[0] - br[j + d])));
+  }
+#endif
+}
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// 32 disparities at a time. The 16-bit sums come out of the byte unpacks
+// lane-interleaved (lo: d 0-7 and 16-23, hi: 8-15 and 24-31) and are put
+// back in order at the store.
+RAVEN_TARGET_AVX2 void SadOverDisparitiesAvx2(const uint8_t* splat, const uint8_t* b, size_t b_step,
+                                              int side, int n, uint16_t* sad) {
+  const __m256i zero = _mm256_setzero_si256();
+  for (int d = 0; d < n; d += 32) {
+    __m256i lo = zero, hi = zero;
+    const uint8_t* t = splat;
+    for (int i = 0; i < side; ++i) {
+      const uint8_t* br = b + static_cast<size_t>(i) * b_step + d;
+      for (int j = 0; j < side; ++j, t += 16) {
+        const __m256i tv = _mm256_broadcastsi128_si256(_mm_loadu_si128(reinterpret_cast<const __m128i*>(t)));
+        const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(br + j));
+        const __m256i diff = _mm256_sub_epi8(_mm256_max_epu8(tv, x), _mm256_min_epu8(tv, x));
+        lo = _mm256_adds_epu16(lo, _mm256_unpacklo_epi8(diff, zero));
+        hi = _mm256_adds_epu16(hi, _mm256_unpackhi_epi8(diff, zero));
+      }
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(sad + d), _mm256_permute2x128_si256(lo, hi, 0x20));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(sad + d + 16), _mm256_permute2x128_si256(lo, hi, 0x31));
+  }
+}
+#endif
+
+// The smallest of v[k] over k in [0, n) outside [skip_lo, skip_hi); 65535
+// when there is none. Whole vectors are read (v is padded past n), the
+// lanes outside masked in registers: storing into the tail first would make
+// every vector load wait for the stores.
+uint16_t MinimumValue(const uint16_t* v, int n, int skip_lo = 0, int skip_hi = 0) {
+#if CV_SIMD128
+  const cv::v_uint16x8 lanes(0, 1, 2, 3, 4, 5, 6, 7), all = cv::v_setall_u16(65535);
+  const cv::v_uint16x8 end = cv::v_setall_u16(static_cast<uint16_t>(n));
+  const cv::v_uint16x8 lo = cv::v_setall_u16(static_cast<uint16_t>(skip_lo));
+  const cv::v_uint16x8 hi = cv::v_setall_u16(static_cast<uint16_t>(skip_hi));
+  cv::v_uint16x8 m = all;
+  for (int k = 0; k < n; k += 8) {
+    const cv::v_uint16x8 idx = lanes + cv::v_setall_u16(static_cast<uint16_t>(k));
+    const cv::v_uint16x8 keep = (idx < end) & ((idx < lo) | (idx >= hi));
+    m = cv::v_min(m, cv::v_select(keep, cv::v_load(v + k), all));
+  }
+  return cv::v_reduce_min(m);
+#else
+  uint16_t m = 65535;
+  for (int k = 0; k < n; ++k)
+    if (k < skip_lo || k >= skip_hi) m = std::min(m, v[k]);
+  return m;
+#endif
+}
+
+// Index of the first minimum of v[0, n), n >= 1.
+int MinimumIndex(const uint16_t* v, int n) {
+  const uint16_t lowest = MinimumValue(v, n);
+  return static_cast<int>(std::find(v, v + n, lowest) - v);
+}
+
+using SadFn = void (*)(const uint8_t*, const uint8_t*, size_t, int, int, uint16_t*);
+
+SadFn ChooseSad(bool avx2) {
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (avx2) return SadOverDisparitiesAvx2;
+#else
+  (void)avx2;
+#endif
+  return SadOverDisparities;
 }
 
 }  // namespace
@@ -201,46 +534,42 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
   const cv::Mat& L = ws.left_green;
   if (L.empty()) throw std::invalid_argument("RefineRegistrationByPoints: call PrepareRegistrationPoints first");
   const int W = L.cols, H = L.rows, r = o.patch_radius, side = 2 * r + 1;
-  const size_t area = static_cast<size_t>(side) * side;
+  const double area = static_cast<double>(side) * side, inv_area = 1.0 / area;
   const double cx = 0.5 * (W - 1), cy = 0.5 * (H - 1);
   const double t = std::tan(roll_deg * kDegToRad);
   const double stretch = 1.0 / std::cos(roll_deg * kDegToRad) - 1.0;
-  const double cr = std::cos(roll_deg * kDegToRad), sr = std::sin(roll_deg * kDegToRad);
   const int dmin = o.min_disparity_px;
   const int dmax = o.max_disparity_px >= 0
                        ? o.max_disparity_px
                        : std::max(dmin, static_cast<int>(o.max_disparity_fraction * W));
-  const bool narrow = ws.rounds > 0;
-  ws.offset_x.resize(area);
-  ws.offset_y.resize(area);
-  for (int i = -r; i <= r; ++i)
-    for (int j = -r; j <= r; ++j) {
-      const size_t k = static_cast<size_t>(i + r) * side + (j + r);
-      ws.offset_x[k] = cr * j - sr * i;
-      ws.offset_y[k] = sr * j + cr * i;
-    }
+  const bool later_round = ws.rounds > 0;
+  const LkSumsFn lk_sums = ChooseLkSums(ws.lanes, ws.avx2);
   ++ws.rounds;
+  const bool predicted_by_points = later_round && ws.last_valid;
+  ws.last_valid = false;
   ws.points.clear();
-  // +16: the vector loop fills whole vectors past the range's end.
-  ws.sad.resize(static_cast<size_t>(dmax - dmin + 1) + 16);
+  // +32: the vector loops fill whole vectors past the range's end.
+  ws.sad.resize(static_cast<size_t>(dmax - dmin + 1) + 32);
+  const SadFn sad_over_disparities = ChooseSad(ws.avx2);
+  ws.splat.resize(static_cast<size_t>(side) * side * 16);
 
   for (PointCandidate& c : ws.candidates) {
+    const bool narrow = c.searched;
     const bool had = c.matched;
     c.matched = false;
-    if (narrow && !had) continue;  // lost in the first round: not found now either
+    c.searched = true;
+    if (narrow && !had) continue;  // lost before: not found now either
     const int bx = c.x, by = c.y;
-    const float* patch = &ws.patch[c.offset];
-    const float* gxs = &ws.grad_x[c.offset];
-    const float* gys = &ws.grad_y[c.offset];
 
     // Coarse match: SAD along the predicted left row over the disparity
-    // range (after the first round, near the disparity found there).
+    // range (once matched, near the disparity found then).
     const double predicted = by + shift_px + t * (bx - cx) + stretch * (by - cy);
     const int predicted_row = static_cast<int>(std::lround(predicted));
     // The first round also searches rows near the prediction: a band
     // estimate thrown off by a near object (its parallax) can be a pixel or
-    // two out at the outer columns.
-    const int rows_around = narrow ? 0 : o.vertical_search_px;
+    // two out at the outer columns. A later round predicts from the points
+    // (within a few tenths of a pixel) and searches that row only.
+    const int rows_around = predicted_by_points ? 0 : o.vertical_search_px;
     int lo = std::max(dmin, r - bx), hi = std::min(dmax, W - 1 - r - bx);
     if (narrow) {
       lo = std::max(lo, c.last_disparity - 2);
@@ -250,24 +579,20 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
     const int n = hi - lo + 1;
     int best_d = 0, best_row = predicted_row;
     unsigned best_sad = std::numeric_limits<unsigned>::max(), second = best_sad;
+    SplatTemplate(ws.right_green.ptr<uint8_t>(by - r) + bx - r, ws.right_green.step[0], side,
+                  ws.splat.data());
     for (int row0 = predicted_row - rows_around; row0 <= predicted_row + rows_around; ++row0) {
       if (row0 - r < 0 || row0 + r > H - 1) continue;
-      std::fill(ws.sad.begin(), ws.sad.begin() + n + 16, uint16_t{0});
-      for (int i = -r; i <= r; ++i) {
-        const uint8_t* a = ws.right_green.ptr<uint8_t>(by + i) + bx - r;
-        const uint8_t* b = L.ptr<uint8_t>(row0 + i) + bx - r + lo;
-        // Lanes past hi read the padding: their sums are never looked at.
-        AccumulateSad(a, b, side, n, ws.sad.data());
-      }
-      int row_best = 0;
-      unsigned row_min = std::numeric_limits<unsigned>::max(), row_second = row_min;
-      for (int k = 0; k < n; ++k)
-        if (ws.sad[k] < row_min) {
-          row_min = ws.sad[k];
-          row_best = k;
-        }
-      for (int k = 0; k < n; ++k)
-        if (std::abs(k - row_best) > 1) row_second = std::min<unsigned>(row_second, ws.sad[k]);
+      // Lanes past hi read the padding: their sums are never looked at.
+      sad_over_disparities(ws.splat.data(), L.ptr<uint8_t>(row0 - r) + bx - r + lo, L.step[0], side, n,
+                         ws.sad.data());
+      // The minimum (first on ties) and the best outside +-1 of it.
+      const uint16_t* sad = ws.sad.data();
+      const int row_best = MinimumIndex(sad, n);
+      const unsigned row_min = sad[row_best];
+      unsigned row_second = std::numeric_limits<unsigned>::max();
+      if (row_best - 1 > 0 || row_best + 2 < n)
+        row_second = MinimumValue(sad, n, std::max(0, row_best - 1), row_best + 2);
       if (row_min < best_sad) {
         best_sad = row_min;
         best_d = row_best + lo;
@@ -281,61 +606,62 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
       continue;
 
     // Fine match: the translation by inverse-compositional Lucas-Kanade
-    // (template gradients and Hessian fixed), the left patch sampled on a
-    // grid rotated by the current roll and normalised to the template's
-    // mean and contrast each iteration (the cameras' gains differ, thesis
-    // 4.4.1). A four-parameter variant (adding a horizontal shear and scale
-    // for surfaces slanted in depth) was measured worse: its bilinear-surface
-    // gradients are too coarse on 7x7 patches.
+    // (template gradients and Hessian fixed), the left patch normalised to
+    // the template's mean and contrast each iteration (the cameras' gains
+    // differ, thesis 4.4.1). The template was resampled on a grid turned by
+    // the roll (PrepareRegistrationPoints), so the left patch is read on an
+    // unrotated grid with one set of bilinear weights. A four-parameter
+    // variant (adding a horizontal shear and scale for surfaces slanted in
+    // depth) was measured worse: its bilinear-surface gradients are too
+    // coarse on 7x7 patches.
+    if (!c.has_template) {
+      c.has_template = true;
+#ifdef RAVEN_HAVE_AVX2_TARGET
+      if (ws.avx2 && r == 3)
+        c.template_ok = BuildTemplate7Avx2(ws.right_green, ws.template_cos, ws.template_sin,
+                                           ws.lane_mask.data(), c, &ws.grad_x[c.offset],
+                                           &ws.grad_y[c.offset]);
+      else
+#endif
+        c.template_ok = BuildTemplate(ws.right_green, ws.template_cos, ws.template_sin, r, ws.lanes, c,
+                                      &ws.grad_x[c.offset], &ws.grad_y[c.offset]);
+    }
+    if (!c.template_ok) continue;
     double dx = best_d;
-    double dy = narrow ? shift_px + t * (bx + best_d - cx) + stretch * (by - cy)
+    double dy = rows_around == 0 ? shift_px + t * (bx + best_d - cx) + stretch * (by - cy)
                        : best_row - by + (predicted - predicted_row);
     const double dy0 = dy;
     bool ok = true;
     const double inv_det = 1.0 / c.det;
-    const double reach = r * 1.5 + 1;
+    double gain = 1;
+    const float* gxs = &ws.grad_x[c.offset];
+    const float* gys = &ws.grad_y[c.offset];
     for (int it = 0; it < o.lk_iterations && ok; ++it) {
-      if (bx + dx - reach < 0 || bx + dx + reach >= W - 1 || by + dy - reach < 0 ||
-          by + dy + reach >= H - 1) {
+      const double left_x = bx + dx - r, top_y = by + dy - r;
+      const int ix = static_cast<int>(std::floor(left_x)), iy = static_cast<int>(std::floor(top_y));
+      // Reads columns ix..ix+side (the lanes past the patch land in the
+      // padding) and rows iy..iy+side.
+      if (ix < 0 || iy < 0 || ix + side > W - 1 || iy + side > H - 1) {
         ok = false;
         break;
       }
-      // The rotated grid's offsets are the same for every point: only the
-      // base position moves.
-      const double base_x = bx + dx, base_y = by + dy;
-      float sum_i = 0;
-      for (size_t k = 0; k < area; ++k) {
-        const float v = Bilinear(L, base_x + ws.offset_x[k], base_y + ws.offset_y[k]);
-        ws.sample[k] = v;
-        sum_i += v;
-      }
-      const double mean_i = sum_i / static_cast<double>(area);
-      float var_f = 0;
-      for (size_t k = 0; k < area; ++k) {
-        const float dv = ws.sample[k] - static_cast<float>(mean_i);
-        var_f += dv * dv;
-      }
-      const double var_i = var_f;
-      if (!(var_i > 0)) {
+      const PatchSums sums = lk_sums(L.ptr<uint8_t>(iy) + ix, L.step[0],
+                                     static_cast<float>(left_x - ix), static_cast<float>(top_y - iy),
+                                     gxs, gys, ws.lane_mask.data(), side, ws.lanes);
+      const double mean_i = sums.s * inv_area;
+      const double var_i = sums.ss - sums.s * mean_i;
+      if (!(var_i > 1e-3 * area)) {
         ok = false;
         break;
       }
-      const double gain = std::sqrt(c.variance / var_i);
-      float bxf = 0, byf = 0;
-      const float gf = static_cast<float>(gain), mi = static_cast<float>(mean_i),
-                  mt = static_cast<float>(c.mean);
-      for (size_t k = 0; k < area; ++k) {
-        const float e = (ws.sample[k] - mi) * gf - (patch[k] - mt);
-        bxf += gxs[k] * e;
-        byf += gys[k] * e;
-      }
-      const double bxs = bxf, bys = byf;
-      // The template's frame is the rotated one: turn the step back into
-      // image axes.
+      gain = std::sqrt(c.variance / var_i);
+      // sum g e with e = (sample - mean_i) gain - (template - mean_t).
+      const double bxs = gain * (sums.gxs - mean_i * c.sum_gx) - c.gx_dev;
+      const double bys = gain * (sums.gys - mean_i * c.sum_gy) - c.gy_dev;
       const double ux = inv_det * (c.hyy * bxs - c.hxy * bys);
       const double uy = inv_det * (-c.hxy * bxs + c.hxx * bys);
-      dx -= cr * ux - sr * uy;
-      dy -= sr * ux + cr * uy;
+      dx -= ux;
+      dy -= uy;
       if (std::abs(dy - dy0) > o.max_vertical_step_px || std::abs(dx - best_d) > 2.0) ok = false;
       if (std::abs(ux) < o.lk_tolerance_px && std::abs(uy) < o.lk_tolerance_px) break;
     }
@@ -398,6 +724,7 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
   result.roll_deg = std::atan(fit.slope) / kDegToRad;
   // Points bunched in a few columns cannot tell the roll.
   result.valid = result.column_spread >= 0.15;
+  ws.last_valid = result.valid;
   return result;
 }
 

@@ -21,6 +21,8 @@
 // the rotation, (1/cos(roll) - 1) * (row - (H-1)/2), removed first.
 #pragma once
 
+#include <cstddef>
+#include <cstdint>
 #include <string>
 #include <vector>
 
@@ -46,12 +48,15 @@ struct PointRefinementOptions {
   double max_disparity_fraction = 0.25;
   // The best SAD must beat the best outside +-1 disparity by this ratio.
   double uniqueness = 0.8;
-  // Rows searched each side of the predicted one in the first round.
-  int vertical_search_px = 2;
+  // Rows searched each side of the predicted one in the first round. On
+  // the 124 sweep pairs (one round): 0 rows gives roll error rms 0.055 deg,
+  // 1 gives 0.043, 2 the same at 5/3 of the search.
+  int vertical_search_px = 1;
   int lk_iterations = 6;
-  // Lucas-Kanade stops when a step is below this, pixels: a hundredth of a
-  // pixel is well under the points' scatter (0.15 px rms on the drives).
-  double lk_tolerance_px = 0.01;
+  // Lucas-Kanade stops when a step is below this, pixels: a fiftieth of a
+  // pixel is well under the points' scatter (0.15 px rms on the drives);
+  // 0.005-0.03 give the same roll error on the 124 sweep pairs.
+  double lk_tolerance_px = 0.02;
   // A point whose Lucas-Kanade solution moved further than this from the
   // predicted row is a mismatch.
   double max_vertical_step_px = 2.5;
@@ -60,6 +65,9 @@ struct PointRefinementOptions {
   double huber_px = 0.15;
   double outlier_px = 0.6;
   int min_points = 10;           // fewer inliers: no refinement
+  // The AVX2 + FMA kernels when the CPU has them (false: the portable ones,
+  // for comparison; both give the same points to rounding).
+  bool use_avx2 = true;
   std::string Check() const;
 };
 
@@ -81,30 +89,48 @@ struct PointRefinementResult {
 // rounds of one frame.
 struct PointCandidate {
   int x = 0, y = 0;
-  size_t offset = 0;            // of its patch in the workspace's template arrays
-  double mean = 0, variance = 0;
+  size_t offset = 0;            // of its gradients in the workspace's template arrays
+  double mean = 0, variance = 0;  // of the template: mean, sum of squared deviations
   double hxx = 0, hxy = 0, hyy = 0, det = 0;  // Gauss-Newton Hessian of the template
+  // The parts of the Lucas-Kanade right-hand side that do not change with
+  // the left patch: sum of each gradient, and of each gradient times the
+  // template's deviation from its mean.
+  double sum_gx = 0, sum_gy = 0, gx_dev = 0, gy_dev = 0;
   int last_disparity = 0;       // found in the previous round
+  bool has_template = false;    // its template is built (the first time a round needs it)
+  bool template_ok = false;     // ... and can be located (a corner, not an edge)
+  bool searched = false;        // a round has searched the disparity range for it
   bool matched = false;         // the previous round matched it
 };
 
 struct PointRefinementWorkspace {
   cv::Mat left_padded, left_green, right_green;  // left_green: a view into left_padded
   std::vector<PointCandidate> candidates;
-  std::vector<float> patch, grad_x, grad_y;  // templates, (2r+1)^2 floats per candidate
-  std::vector<float> sample;                 // the left patch being matched
-  std::vector<double> offset_x, offset_y;    // the patch grid rotated by the roll
-  std::vector<uint16_t> sad;                 // SAD per disparity
+  // Template gradients, (2r+1) rows of `lanes` floats per candidate (the
+  // columns past 2r+1 are zero, so whole vectors need no tail).
+  std::vector<float> grad_x, grad_y;
+  std::vector<float> lane_mask;                 // 1 on the patch's columns, 0 past them
+  int lanes = 0;                                // floats per template row
+  std::vector<uint8_t> score, best_score;      // candidate search: one row, column maxima
+  std::vector<int> best_row;
+  double template_cos = 1, template_sin = 0;   // the roll the templates are turned by
+  std::vector<uint16_t> sad;                   // SAD per disparity
+  std::vector<uint8_t> splat;                  // SAD template, each pixel over 16 lanes
   std::vector<RegistrationPoint> points;
   std::vector<double> residuals, weights, offsets;
-  int rounds = 0;                            // rounds run since PrepareRegistrationPoints
+  int rounds = 0;                              // rounds run since PrepareRegistrationPoints
+  bool last_valid = false;                     // the last round's result was valid
+  bool avx2 = false;                           // the AVX2 + FMA kernels run
 };
 
 // Picks the candidate points of the right image (one per grid cell) with
 // their templates, and keeps both images' green channels. `left`, `right`:
-// CV_8UC3, same size. Call once per pair, then RefineRegistrationByPoints
+// CV_8UC3, same size. Each template is the right image resampled on a grid
+// turned by -roll_deg (the estimate the refinement starts from), so that the
+// left patch is read on an unrotated grid: one set of bilinear weights
+// serves all its pixels. Call once per pair, then RefineRegistrationByPoints
 // once per round.
-void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right,
+void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double roll_deg,
                                const PointRefinementOptions& options,
                                PointRefinementWorkspace& workspace);
 

@@ -196,6 +196,43 @@ void CheckPair(const cv::Mat& left, const cv::Mat& right) {
     throw std::invalid_argument("EstimateRegistration: images must be at least 8x8");
 }
 
+// The points' agreement with one shift and roll: enough of them, most of
+// them on one line, and little scatter about it.
+double PointAgreement(const RegistrationOptions& options, const PointRefinementResult& r) {
+  const double min_points = options.points.min_points;
+  return Ramp(r.inliers, min_points, 3 * min_points) *
+         Ramp(static_cast<double>(r.inliers) / std::max(1, r.points), 0.5, 0.8) *
+         std::exp(-std::pow(r.residual_px / options.point_scatter_px, 2));
+}
+
+// The point refinement's rounds from est's shift and roll (the points
+// prepared), replacing them when a round's fit is valid; then the far
+// background's disparity when asked for.
+void RefineByPoints(const RegistrationOptions& options, const PointRefinementOptions& points,
+                    RegistrationWorkspace& ws, RegistrationEstimate& est) {
+  for (int round = 0; round < options.point_rounds; ++round) {
+    const PointRefinementResult r =
+        RefineRegistrationByPoints(est.shift_px, est.roll_deg, points, ws.points);
+    if (!r.valid) break;
+    est.point_fit = r;
+    est.refined = true;
+    est.shift_px = r.shift_px;
+    est.roll_deg = r.roll_deg;
+    est.residual_px = r.residual_px;
+  }
+  if (!est.refined || !options.estimate_infinity_disparity) return;
+  std::vector<double>& d = ws.disparities;
+  d.clear();
+  for (const RegistrationPoint& p : ws.points.points)
+    if (p.inlier) d.push_back(p.left.x - p.right.x);
+  if (static_cast<int>(d.size()) >= options.points.min_points) {
+    const size_t k = std::min(d.size() - 1, static_cast<size_t>(options.infinity_quantile * d.size()));
+    std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
+    est.infinity_disparity_px = d[k];
+    est.infinity_valid = true;
+  }
+}
+
 }  // namespace
 
 std::string RegistrationOptions::Check() const {
@@ -217,6 +254,7 @@ std::string RegistrationOptions::Check() const {
   if (point_rounds < 1) return "point_rounds: must be >= 1";
   if (!(point_scatter_px > 0)) return "point_scatter_px: must be > 0";
   if (!(infinity_quantile >= 0 && infinity_quantile < 1)) return "infinity_quantile: must be in [0, 1)";
+  if (tracking_search_px < 0 || tracking_search_px > 8) return "tracking_search_px: must be in [0, 8]";
   return {};
 }
 
@@ -349,45 +387,13 @@ void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
   double agreement = std::exp(-std::pow(fit.residual / options.agreement_scale_px, 2)) *
                      (fit.used == 2 ? 0.5 : 1.0);
   if (options.point_refinement && weakest > 0) {
-    // Each round predicts the points' rows from the last estimate: the
-    // second starts within a tenth of a pixel and keeps the points the
-    // band estimate's error pushed out of reach.
-    PrepareRegistrationPoints(left, right, options.points, ws.points);
-    for (int round = 0; round < options.point_rounds; ++round) {
-      const PointRefinementResult r =
-          RefineRegistrationByPoints(est.shift_px, est.roll_deg, options.points, ws.points);
-      if (!r.valid) break;
-      est.point_fit = r;
-      est.refined = true;
-      est.shift_px = r.shift_px;
-      est.roll_deg = r.roll_deg;
-      est.residual_px = r.residual_px;
-    }
-    // ... or, once refined, the points': enough of them, most of them on
-    // one line, and little scatter about it. When the refinement failed the
-    // bands' answer stands, at half the confidence (it is good to about
-    // 0.3 px and 0.4 degrees, not to the refinement's precision).
-    if (est.refined) {
-      const PointRefinementResult& r = est.point_fit;
-      const double min_points = options.points.min_points;
-      agreement = Ramp(r.inliers, min_points, 3 * min_points) *
-                  Ramp(static_cast<double>(r.inliers) / std::max(1, r.points), 0.5, 0.8) *
-                  std::exp(-std::pow(r.residual_px / options.point_scatter_px, 2));
-    } else {
-      agreement *= 0.5;
-    }
-    if (est.refined && options.estimate_infinity_disparity) {
-      std::vector<double>& d = ws.disparities;
-      d.clear();
-      for (const RegistrationPoint& p : ws.points.points)
-        if (p.inlier) d.push_back(p.left.x - p.right.x);
-      if (static_cast<int>(d.size()) >= options.points.min_points) {
-        const size_t k = std::min(d.size() - 1, static_cast<size_t>(options.infinity_quantile * d.size()));
-        std::nth_element(d.begin(), d.begin() + static_cast<std::ptrdiff_t>(k), d.end());
-        est.infinity_disparity_px = d[k];
-        est.infinity_valid = true;
-      }
-    }
+    // ... or, once refined, the points' (PointAgreement). When the
+    // refinement failed the bands' answer stands, at half the confidence
+    // (it is good to about 0.3 px and 0.4 degrees, not to the refinement's
+    // precision).
+    PrepareRegistrationPoints(left, right, est.roll_deg, options.points, ws.points);
+    RefineByPoints(options, options.points, ws, est);
+    agreement = est.refined ? PointAgreement(options, est.point_fit) : 0.5 * agreement;
   }
   est.confidence = weakest * agreement;
   if (!(est.confidence > 0)) {
@@ -410,6 +416,31 @@ RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& ri
                                           const RegistrationOptions& options) {
   RegistrationWorkspace ws;
   return EstimateRegistration(left, right, options, ws);
+}
+
+void TrackRegistration(const cv::Mat& left, const cv::Mat& right, double shift_px,
+                       double roll_deg, const RegistrationOptions& options,
+                       RegistrationWorkspace& ws, RegistrationEstimate& est) {
+  CheckPair(left, right);
+  if (const std::string e = options.Check(); !e.empty())
+    throw std::invalid_argument("RegistrationOptions." + e);
+  std::vector<StripShift> strips_buffer = std::move(est.strips);
+  est = RegistrationEstimate{};
+  est.strips = std::move(strips_buffer);
+  est.strips.clear();
+  est.tracked = true;
+  est.shift_px = shift_px;
+  est.roll_deg = roll_deg;
+  PointRefinementOptions points = options.points;
+  points.vertical_search_px = options.tracking_search_px;
+  PrepareRegistrationPoints(left, right, roll_deg, points, ws.points);
+  RefineByPoints(options, points, ws, est);
+  est.confidence = est.refined ? PointAgreement(options, est.point_fit) : 0.0;
+  if (!(est.confidence > 0)) {
+    est.confidence = 0;
+    est.shift_px = 0;
+    est.roll_deg = 0;
+  }
 }
 
 cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size,
@@ -503,7 +534,14 @@ const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& r
     return state_;
   }
   since_estimate_ = 0;
-  EstimateRegistration(left, right, options_.estimate, workspace_, state_.frame);
+  if (options_.track && state_.have_good) {
+    TrackRegistration(left, right, state_.shift_px, state_.roll_deg, options_.estimate, workspace_,
+                      state_.frame);
+    if (state_.frame.confidence < options_.min_confidence || !state_.frame.valid())
+      EstimateRegistration(left, right, options_.estimate, workspace_, state_.frame);
+  } else {
+    EstimateRegistration(left, right, options_.estimate, workspace_, state_.frame);
+  }
   const RegistrationEstimate& e = state_.frame;
   state_.held = e.confidence < options_.min_confidence || !e.valid();
   if (state_.held) return state_;

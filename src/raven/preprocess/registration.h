@@ -95,7 +95,15 @@ struct RegistrationOptions {
   // (point_refinement.h): the bands' answer is biased by the disparity.
   bool point_refinement = true;
   PointRefinementOptions points;
-  int point_rounds = 2;  // refinements, each from the last one's estimate
+  // Refinements, each from the last one's estimate (a later round searches
+  // each point near its disparity, on the row the last fit predicts).
+  // Measured on 124 sweep pairs (7 shifts x 6 rolls x 3 frames): one round
+  // gives roll error rms 0.043 deg, 93 pairs within 0.05; two 0.045, 91.
+  // A second round's start is the first fit, and a point whose match is
+  // poorly conditioned vertically stays near it.
+  int point_rounds = 1;
+  // TrackRegistration: rows searched each side of a point's predicted row.
+  int tracking_search_px = 1;
   // Robust scatter of the points about the fitted line (pixels) at which
   // their agreement factor falls to exp(-1); on the raven drives the
   // scatter is 0.15-0.25 px.
@@ -149,6 +157,8 @@ struct RegistrationEstimate {
   // left column - right column, pixels. Valid only when refined.
   bool infinity_valid = false;
   double infinity_disparity_px = 0;
+  // TrackRegistration's: refined from a known correction, without bands.
+  bool tracked = false;
   bool valid() const { return confidence > 0; }
 };
 
@@ -178,6 +188,18 @@ void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
 // Convenience overload with its own workspace.
 RegistrationEstimate EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
                                           const RegistrationOptions& options = {});
+
+// Tracking a video (beyond the thesis): a rig's misalignment drifts over
+// minutes, so the last good correction (shift_px, roll_deg) predicts each
+// point's row to a few hundredths of a pixel. Refines it from the points
+// alone, without the bands, each point searched within
+// options.tracking_search_px rows of its predicted one. The confidence is
+// the points' agreement; 0 (and no correction) when they give no valid fit,
+// and then EstimateRegistration is the answer. `estimate`'s buffers are
+// reused.
+void TrackRegistration(const cv::Mat& left, const cv::Mat& right, double shift_px,
+                       double roll_deg, const RegistrationOptions& options,
+                       RegistrationWorkspace& workspace, RegistrationEstimate& estimate);
 
 // The correction as a mapping from a pixel of the right image's row frame
 // to the left image: a rotation by roll about the image centre and the
@@ -221,6 +243,11 @@ struct RegistrarOptions {
   // rig's misalignment drifts over minutes, not frames: 10 at 30 fps
   // re-estimates three times a second at a tenth of the cost.
   int estimate_every = 1;
+  // Once a good estimate exists, each estimate tracks it
+  // (TrackRegistration: no bands, each point on its predicted row), and
+  // the full estimate runs only when tracking gives less than
+  // min_confidence (a knocked rig, a textureless view).
+  bool track = true;
   std::string Check() const;
 };
 

@@ -1,5 +1,6 @@
 raven_add_test(raven_preprocess_test
   SRCS
+    point_refinement_test.cc
     registration_test.cc
   LINK_LIBS raven_preprocess raven_sim opencv_imgproc opencv_imgcodecs
 )
