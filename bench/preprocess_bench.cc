@@ -8,8 +8,10 @@
 // pair so that the workspace is allocated.
 //
 // Variants: the thesis's method alone (three whole strips, whole-pixel
-// shifts, no refinement), the bands with de-rolling and subpixel shifts, and
-// the default (bands + point refinement). Baseline in the same binary:
+// shifts, no refinement), the bands with de-rolling and subpixel shifts, the
+// default (bands + point refinement), and tracking (TrackRegistration, what
+// the Registrar runs on a video once it has a good estimate: the points
+// alone from the last correction, here each pair's own full estimate). Baseline in the same binary:
 // OpenCV's cv::findTransformECC with MOTION_EUCLIDEAN on the green
 // channels, the standard tool for estimating a rotation + translation
 // between two images; every variant reports `vs_ecc`, its time over ECC's,
@@ -96,7 +98,7 @@ void BM_EccBaseline(benchmark::State& state) {
   EccSeconds()[SizeKey(w, h)] = total / static_cast<double>(n);
 }
 
-enum Variant { kThesis, kBands, kDefault };
+enum Variant { kThesis, kBands, kDefault, kTracking };
 
 void BM_Registration(benchmark::State& state) {
   const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
@@ -112,13 +114,20 @@ void BM_Registration(benchmark::State& state) {
   if (variant != kDefault) o.point_refinement = false;
   const auto& pairs = Pairs(w, h);
   raven::RegistrationWorkspace ws;
-  for (const auto& p : pairs) raven::EstimateRegistration(p.left, p.right, o, ws);  // warm-up
+  std::vector<raven::RegistrationEstimate> priors;
+  for (const auto& p : pairs)  // warm-up, and the tracking's priors
+    priors.push_back(raven::EstimateRegistration(p.left, p.right, o, ws));
+  raven::RegistrationEstimate e;
   size_t i = 0;
   double total = 0;
   int64_t n = 0;
   for (auto _ : state) {
     const auto t0 = std::chrono::steady_clock::now();
-    auto e = raven::EstimateRegistration(pairs[i].left, pairs[i].right, o, ws);
+    if (variant == kTracking)
+      raven::TrackRegistration(pairs[i].left, pairs[i].right, priors[i].shift_px, priors[i].roll_deg, o,
+                               ws, e);
+    else
+      raven::EstimateRegistration(pairs[i].left, pairs[i].right, o, ws, e);
     benchmark::DoNotOptimize(e.shift_px);
     total += std::chrono::duration<double>(std::chrono::steady_clock::now() - t0).count();
     ++n;
@@ -133,7 +142,7 @@ void BM_Registration(benchmark::State& state) {
 void Sizes(benchmark::internal::Benchmark* b, bool variants) {
   for (auto [w, h] : {std::pair{160, 120}, std::pair{640, 480}, std::pair{1280, 720}}) {
     if (variants)
-      for (int v : {kThesis, kBands, kDefault}) b->Args({w, h, v});
+      for (int v : {kThesis, kBands, kDefault, kTracking}) b->Args({w, h, v});
     else
       b->Args({w, h});
   }

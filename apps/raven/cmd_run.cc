@@ -62,6 +62,7 @@ struct RunFlags {
   std::string preprocess = "auto";
   std::string registration_apply = "warp";
   int register_every = 1;
+  std::string registration_tracking = "on";
   bool infinity_disparity = false;
   // Live operation (issue 8).
   bool show = false, calibration_mode = false, dense = false;
@@ -264,8 +265,16 @@ Command AddRunCommand(CLI::App& root) {
       ->check(CLI::IsMember({"warp", "on-read"}));
   app->add_option("--register-every", flags->register_every,
                   "Estimate the registration on one frame in N and hold it in between (default 1; "
-                  "an estimate costs about 0.7 ms at 160x120, the misalignment drifts slowly)")
+                  "a tracked estimate costs about 0.05 ms at 160x120, the misalignment drifts "
+                  "slowly)")
       ->check(CLI::Range(1, 100000));
+  app->add_option("--registration-tracking", flags->registration_tracking,
+                  "on (default): once a frame gives a good estimate, each later estimate refines "
+                  "the current correction from matched points alone (no colour bands, each point "
+                  "searched on its predicted row; about half the cost), falling back to the full "
+                  "estimate when that is not trusted (a knocked rig, a textureless view) | off: "
+                  "the full estimate every time")
+      ->check(CLI::IsMember({"on", "off"}));
   app->add_flag("--infinity-disparity", flags->infinity_disparity,
                 "With --preprocess: also estimate the disparity of the far background (a rotation "
                 "of a camera about the vertical axis adds about f tan(yaw) to every disparity, "
@@ -372,6 +381,7 @@ Command AddRunCommand(CLI::App& root) {
     options.registration_apply =
         f.registration_apply == "on-read" ? RegistrationApply::kOnRead : RegistrationApply::kWarp;
     options.registration.estimate_every = f.register_every;
+    options.registration.track = f.registration_tracking == "on";
     options.registration.estimate.estimate_infinity_disparity = f.infinity_disparity;
     std::unique_ptr<FramePipeline> pipeline;
     if (f.pipeline == "stopgo") {

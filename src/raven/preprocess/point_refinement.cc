@@ -193,6 +193,25 @@ std::string PointRefinementOptions::Check() const {
 
 namespace {
 
+// The green channel of a CV_8UC3 image into `green` (CV_8UC1, same size,
+// allocated), 16 pixels at a time: cv::extractChannel's general channel
+// mixing costs as much as the whole candidate search.
+void ExtractGreen(const cv::Mat& bgr, cv::Mat& green) {
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    uint8_t* g = green.ptr<uint8_t>(y);
+    int x = 0;
+#if CV_SIMD128
+    for (; x + 16 <= bgr.cols; x += 16) {
+      cv::v_uint8x16 b, gg, r;
+      cv::v_load_deinterleave(p + 3 * x, b, gg, r);
+      cv::v_store(g + x, gg);
+    }
+#endif
+    for (; x < bgr.cols; ++x) g[x] = p[3 * x + 1];
+  }
+}
+
 // The template of a candidate, built when a round first needs it (a
 // candidate whose SAD match fails never does): the right image turned by
 // -roll about the point, T'(o) = T(R^-1 o), so that the left patch can be
@@ -211,6 +230,8 @@ bool BuildTemplate(const cv::Mat& right, double cos_roll, double sin_roll, int r
   float patch[31 * 31];
   double sum = 0;
   for (int i = 0; i < side; ++i) {
+    std::fill(gxs + i * lanes + side, gxs + (i + 1) * lanes, 0.0f);
+    std::fill(gys + i * lanes + side, gys + (i + 1) * lanes, 0.0f);
     const uint8_t* row = right.ptr<uint8_t>(cand.y + i - r) + cand.x - r;
     const float oi = static_cast<float>(i - r);
     for (int j = 0; j < side; ++j) {
@@ -321,8 +342,9 @@ void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double
   ws.left_padded.create(left.rows, left.cols + pad, CV_8UC1);
   ws.left_padded.colRange(left.cols, left.cols + pad).setTo(0);
   ws.left_green = ws.left_padded.colRange(0, left.cols);
-  cv::extractChannel(left, ws.left_green, 1);
-  cv::extractChannel(right, ws.right_green, 1);
+  ws.right_green.create(right.size(), CV_8UC1);
+  ExtractGreen(left, ws.left_green);
+  ExtractGreen(right, ws.right_green);
   ws.candidates.clear();
   ws.rounds = 0;
   ws.last_valid = false;
@@ -330,8 +352,9 @@ void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double
   const cv::Mat& R = ws.right_green;
   const size_t cells = static_cast<size_t>(o.grid_rows) * o.grid_cols;
   const size_t area = static_cast<size_t>(side) * lanes;
-  ws.grad_x.assign(cells * area, 0.0f);
-  ws.grad_y.assign(cells * area, 0.0f);
+  // Each template writes all its lanes (zero past the patch): no clearing.
+  ws.grad_x.resize(cells * area);
+  ws.grad_y.resize(cells * area);
   ws.lane_mask.assign(lanes, 0.0f);
   std::fill(ws.lane_mask.begin(), ws.lane_mask.begin() + side, 1.0f);
   // The template's central differences reach r + 1 pixels from the point.
@@ -548,6 +571,7 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
   const bool predicted_by_points = later_round && ws.last_valid;
   ws.last_valid = false;
   ws.points.clear();
+  ws.tasks.clear();
   // +32: the vector loops fill whole vectors past the range's end.
   ws.sad.resize(static_cast<size_t>(dmax - dmin + 1) + 32);
   const SadFn sad_over_disparities = ChooseSad(ws.avx2);
@@ -578,6 +602,7 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
     if (lo > hi) continue;
     const int n = hi - lo + 1;
     int best_d = 0, best_row = predicted_row;
+    double best_frac = 0;
     unsigned best_sad = std::numeric_limits<unsigned>::max(), second = best_sad;
     SplatTemplate(ws.right_green.ptr<uint8_t>(by - r) + bx - r, ws.right_green.step[0], side,
                   ws.splat.data());
@@ -598,6 +623,14 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
         best_d = row_best + lo;
         best_row = row0;
         second = row_second;
+        // The parabola through the minimum and its neighbours starts
+        // Lucas-Kanade nearer (a fraction of a pixel saves an iteration).
+        best_frac = 0;
+        if (row_best > 0 && row_best + 1 < n) {
+          const double a = sad[row_best - 1], b = sad[row_best], c2 = sad[row_best + 1];
+          const double curvature = a - 2 * b + c2;
+          if (curvature > 0) best_frac = std::clamp(0.5 * (a - c2) / curvature, -0.5, 0.5);
+        }
       }
     }
     if (best_sad == std::numeric_limits<unsigned>::max()) continue;
@@ -627,50 +660,78 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
                                       &ws.grad_x[c.offset], &ws.grad_y[c.offset]);
     }
     if (!c.template_ok) continue;
-    double dx = best_d;
-    double dy = rows_around == 0 ? shift_px + t * (bx + best_d - cx) + stretch * (by - cy)
-                       : best_row - by + (predicted - predicted_row);
-    const double dy0 = dy;
-    bool ok = true;
-    const double inv_det = 1.0 / c.det;
-    double gain = 1;
-    const float* gxs = &ws.grad_x[c.offset];
-    const float* gys = &ws.grad_y[c.offset];
-    for (int it = 0; it < o.lk_iterations && ok; ++it) {
-      const double left_x = bx + dx - r, top_y = by + dy - r;
-      const int ix = static_cast<int>(std::floor(left_x)), iy = static_cast<int>(std::floor(top_y));
-      // Reads columns ix..ix+side (the lanes past the patch land in the
-      // padding) and rows iy..iy+side.
-      if (ix < 0 || iy < 0 || ix + side > W - 1 || iy + side > H - 1) {
-        ok = false;
-        break;
-      }
-      const PatchSums sums = lk_sums(L.ptr<uint8_t>(iy) + ix, L.step[0],
-                                     static_cast<float>(left_x - ix), static_cast<float>(top_y - iy),
-                                     gxs, gys, ws.lane_mask.data(), side, ws.lanes);
-      const double mean_i = sums.s * inv_area;
-      const double var_i = sums.ss - sums.s * mean_i;
-      if (!(var_i > 1e-3 * area)) {
-        ok = false;
-        break;
-      }
-      gain = std::sqrt(c.variance / var_i);
-      // sum g e with e = (sample - mean_i) gain - (template - mean_t).
-      const double bxs = gain * (sums.gxs - mean_i * c.sum_gx) - c.gx_dev;
-      const double bys = gain * (sums.gys - mean_i * c.sum_gy) - c.gy_dev;
-      const double ux = inv_det * (c.hyy * bxs - c.hxy * bys);
-      const double uy = inv_det * (-c.hxy * bxs + c.hxx * bys);
-      dx -= ux;
-      dy -= uy;
-      if (std::abs(dy - dy0) > o.max_vertical_step_px || std::abs(dx - best_d) > 2.0) ok = false;
-      if (std::abs(ux) < o.lk_tolerance_px && std::abs(uy) < o.lk_tolerance_px) break;
+    LkTask task;
+    task.candidate = &c;
+    task.best_d = best_d;
+    task.dx = best_d + best_frac;
+    task.dy = rows_around == 0 ? shift_px + t * (bx + best_d - cx) + stretch * (by - cy)
+                               : best_row - by + (predicted - predicted_row);
+    task.dy0 = task.dy;
+    ws.tasks.push_back(task);
+  }
+
+  // One Lucas-Kanade iteration of a task; false once it has converged or
+  // failed.
+  const auto step = [&](LkTask& k) {
+    const PointCandidate& c = *k.candidate;
+    const double left_x = c.x + k.dx - r, top_y = c.y + k.dy - r;
+    const int ix = static_cast<int>(std::floor(left_x)), iy = static_cast<int>(std::floor(top_y));
+    // Reads columns ix..ix+side (the lanes past the patch land in the
+    // padding) and rows iy..iy+side.
+    if (ix < 0 || iy < 0 || ix + side > W - 1 || iy + side > H - 1) {
+      k.ok = false;
+      return false;
     }
-    if (!ok) continue;
+    const PatchSums sums = lk_sums(L.ptr<uint8_t>(iy) + ix, L.step[0], static_cast<float>(left_x - ix),
+                                   static_cast<float>(top_y - iy), &ws.grad_x[c.offset],
+                                   &ws.grad_y[c.offset], ws.lane_mask.data(), side, ws.lanes);
+    const float mean_i = sums.s * static_cast<float>(inv_area);
+    const float var_i = sums.ss - sums.s * mean_i;
+    if (!(var_i > 1e-3f * static_cast<float>(area))) {
+      k.ok = false;
+      return false;
+    }
+    const float gain = std::sqrt(static_cast<float>(c.variance) / var_i);
+    // sum g e with e = (sample - mean_i) gain - (template - mean_t).
+    const float bxs = gain * (sums.gxs - mean_i * static_cast<float>(c.sum_gx)) - static_cast<float>(c.gx_dev);
+    const float bys = gain * (sums.gys - mean_i * static_cast<float>(c.sum_gy)) - static_cast<float>(c.gy_dev);
+    const double inv_det = 1.0 / c.det;
+    const double ux = inv_det * (c.hyy * bxs - c.hxy * bys);
+    const double uy = inv_det * (-c.hxy * bxs + c.hxx * bys);
+    k.dx -= ux;
+    k.dy -= uy;
+    if (std::abs(k.dy - k.dy0) > o.max_vertical_step_px || std::abs(k.dx - k.best_d) > 2.0) {
+      k.ok = false;
+      return false;
+    }
+    return !(std::abs(ux) < o.lk_tolerance_px && std::abs(uy) < o.lk_tolerance_px);
+  };
+  // Four points at a time, their iterations interleaved: each iteration
+  // waits on the last (a chain of loads, sums, a square root and a
+  // division), and four independent chains keep the core busy.
+  constexpr size_t kInterleave = 4;
+  for (size_t first = 0; first < ws.tasks.size(); first += kInterleave) {
+    const size_t last = std::min(ws.tasks.size(), first + kInterleave);
+    bool running[kInterleave] = {};
+    for (size_t k = first; k < last; ++k) running[k - first] = true;
+    for (int it = 0; it < o.lk_iterations; ++it) {
+      bool any = false;
+      for (size_t k = first; k < last; ++k)
+        if (running[k - first]) {
+          running[k - first] = step(ws.tasks[k]);
+          any = any || running[k - first];
+        }
+      if (!any) break;
+    }
+  }
+  for (const LkTask& k : ws.tasks) {
+    if (!k.ok) continue;
+    PointCandidate& c = *k.candidate;
     c.matched = true;
-    c.last_disparity = static_cast<int>(std::lround(dx));
+    c.last_disparity = static_cast<int>(std::lround(k.dx));
     RegistrationPoint p;
-    p.right = {static_cast<double>(bx), static_cast<double>(by)};
-    p.left = {bx + dx, by + dy};
+    p.right = {static_cast<double>(c.x), static_cast<double>(c.y)};
+    p.left = {c.x + k.dx, c.y + k.dy};
     ws.points.push_back(p);
   }
   result.points = static_cast<int>(ws.points.size());

@@ -103,6 +103,15 @@ struct PointCandidate {
   bool matched = false;         // the previous round matched it
 };
 
+// A candidate being located by Lucas-Kanade: its position in the left
+// image relative to its own (dx, dy), from the SAD match's (best_d, dy0).
+struct LkTask {
+  PointCandidate* candidate = nullptr;
+  double dx = 0, dy = 0, dy0 = 0;
+  int best_d = 0;
+  bool ok = true;
+};
+
 struct PointRefinementWorkspace {
   cv::Mat left_padded, left_green, right_green;  // left_green: a view into left_padded
   std::vector<PointCandidate> candidates;
@@ -116,6 +125,7 @@ struct PointRefinementWorkspace {
   double template_cos = 1, template_sin = 0;   // the roll the templates are turned by
   std::vector<uint16_t> sad;                   // SAD per disparity
   std::vector<uint8_t> splat;                  // SAD template, each pixel over 16 lanes
+  std::vector<LkTask> tasks;                   // the round's matches being refined
   std::vector<RegistrationPoint> points;
   std::vector<double> residuals, weights, offsets;
   int rounds = 0;                              // rounds run since PrepareRegistrationPoints

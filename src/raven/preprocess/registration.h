@@ -103,7 +103,7 @@ struct RegistrationOptions {
   // poorly conditioned vertically stays near it.
   int point_rounds = 1;
   // TrackRegistration: rows searched each side of a point's predicted row.
-  int tracking_search_px = 1;
+  int tracking_search_px = 0;
   // Robust scatter of the points about the fitted line (pixels) at which
   // their agreement factor falls to exp(-1); on the raven drives the
   // scatter is 0.15-0.25 px.
