@@ -15,7 +15,9 @@
 // each found in the left image near the row the band estimate predicts by a
 // SAD search along the row over the disparity range, then located to
 // subpixel precision in both directions by inverse-compositional
-// Lucas-Kanade on a small patch; the vertical offsets then give
+// Lucas-Kanade on a small patch (the template turned by the roll, so that
+// the left patch is read on an unrotated grid with one set of bilinear
+// weights: a vector per row); the vertical offsets then give
 //     offset = shift + tan(roll) * (left column - (W-1)/2)
 // by iteratively reweighted (Huber) least squares, the second-order term of
 // the rotation, (1/cos(roll) - 1) * (row - (H-1)/2), removed first.

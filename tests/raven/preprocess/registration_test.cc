@@ -330,8 +330,8 @@ TEST(Registration, RollErrorOverTheSweep) {
   std::printf("sweep of %d pairs, %d confident: roll rms %.3f deg (thesis %.3f), shift rms %.3f px "
               "(thesis %.3f), roll within 0.05 deg: %d\n", total, n, rr, tr, rs, ts, within);
   EXPECT_GE(n, total * 9 / 10);
-  // Measured: roll rms 0.045 deg against the thesis's 0.51, shift rms
-  // 0.035 px against 0.27; 29 of 41 confident pairs within 0.05 deg.
+  // Measured: roll rms 0.044 deg against the thesis's 0.51, shift rms
+  // 0.035 px against 0.27; 31 of 41 confident pairs within 0.05 deg.
   EXPECT_LT(rr, 0.05);
   EXPECT_LT(rs, 0.1);
   EXPECT_GE(within, n * 2 / 3);
@@ -357,7 +357,8 @@ TEST(Registrar, RegistrarOverADrive) {
     std::printf("rig %.1f px %.1f deg: after %d frames shift error %.3f px, roll error %.3f deg\n",
                 shift, roll, frames, reg.state().shift_px - shift, reg.state().roll_deg - roll);
     EXPECT_NEAR(reg.state().shift_px, shift, 0.25) << shift << " " << roll;
-    // Measured 0.003-0.052 deg over the four rigs after 12 frames.
+    // Measured 0.007-0.053 deg over the four rigs after 12 frames (the
+    // Registrar tracking from the second frame on).
     EXPECT_NEAR(reg.state().roll_deg, roll, kSanitized ? 0.1 : 0.06) << shift << " " << roll;
   }
 }
