@@ -148,6 +148,29 @@ void Sizes(benchmark::internal::Benchmark* b, bool variants) {
   }
 }
 
+// The left image warped by a correction (what raven run does every frame
+// with --registration-apply warp): the vector path against the scalar loop
+// in the same process.
+void BM_WarpLeftToAligned(benchmark::State& state) {
+  const int w = static_cast<int>(state.range(0)), h = static_cast<int>(state.range(1));
+  const bool avx2 = state.range(2) != 0;
+  const auto& pairs = Pairs(w, h);
+  const cv::Matx23d m = raven::LeftFromAligned(-2.3, 1.1, pairs[0].left.size());
+  cv::Mat out;
+  raven::WarpLeftToAligned(pairs[0].left, m, out, avx2);  // allocates once
+  for (auto _ : state) {
+    raven::WarpLeftToAligned(pairs[0].left, m, out, avx2);
+    benchmark::DoNotOptimize(out.data);
+  }
+  state.SetLabel(avx2 ? "avx2 (when the CPU has it)" : "scalar");
+}
+
+BENCHMARK(BM_WarpLeftToAligned)
+    ->Args({160, 120, 1})
+    ->Args({160, 120, 0})
+    ->Args({1280, 720, 1})
+    ->Args({1280, 720, 0})
+    ->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_EccBaseline)->Apply([](auto* b) { Sizes(b, false); })->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Registration)->Apply([](auto* b) { Sizes(b, true); })->Unit(benchmark::kMicrosecond);
 

@@ -1,5 +1,11 @@
 #include "raven/preprocess/registration.h"
 
+#include "raven/core/cpu_features.h"
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+#include <immintrin.h>
+#endif
+
 #include <algorithm>
 #include <cmath>
 #include <numbers>
@@ -453,8 +459,109 @@ cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size,
                      s, c, cy - s * cx - c * cy + shift_px);
 }
 
+namespace {
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// WarpLeftToAligned's inside pixels of a CV_8UC3 row, 8 at a time, from the
+// pixel at source position (fx, fy) (16.16) over at most `count` pixels:
+// the four taps of each pixel gathered as 32-bit words (its three bytes and
+// the next pixel's first), the same 1/256-pixel weights and rounding as the
+// scalar loop, so the output is the same to the bit. Returns the pixels it
+// did (it stops at a group with a tap, or the fourth byte of a tap's word,
+// outside the image, or where a 16-byte store would pass `count`).
+RAVEN_TARGET_AVX2 int WarpRowBgrAvx2(const cv::Mat& left, int w, int h, int64_t fx, int64_t fy,
+                                     int64_t dx_x, int64_t dy_x, uint8_t* out, int count) {
+  // Column offsets stay in 32 bits: the source is at most 2^31 bytes.
+  if (static_cast<double>(left.step[0]) * h >= 2147483647.0 || w >= 32768) return 0;
+  const __m256i lane = _mm256_setr_epi32(0, 1, 2, 3, 4, 5, 6, 7);
+  const __m256i step_x = _mm256_set1_epi32(static_cast<int>(dx_x)), step_y = _mm256_set1_epi32(static_cast<int>(dy_x));
+  const __m256i byte = _mm256_set1_epi32(255), k256 = _mm256_set1_epi32(256), half = _mm256_set1_epi32(32768);
+  const __m256i step = _mm256_set1_epi32(static_cast<int>(left.step[0]));
+  const __m256i three = _mm256_set1_epi32(3);
+  // Drops each pixel's fourth byte: 4 pixels of 4 bytes -> 12 bytes per 128-bit lane.
+  const __m256i pack = _mm256_setr_epi8(0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1,  //
+                                        0, 1, 2, 4, 5, 6, 8, 9, 10, 12, 13, 14, -1, -1, -1, -1);
+  const int* base = reinterpret_cast<const int*>(left.data);
+  int x = 0;
+  for (; x + 9 <= count; x += 8) {
+    const int64_t gx = fx + x * dx_x, gy = fy + x * dy_x;
+    // 16.16 positions of the group fit in 32 bits (|position| < 32768 px).
+    if (gx < 0 || gy < 0 || gx + 8 * dx_x >= (static_cast<int64_t>(w) << 16) ||
+        gy + 8 * dy_x >= (static_cast<int64_t>(h) << 16) || gy + 8 * dy_x < 0 || gx + 8 * dx_x < 0)
+      break;
+    const __m256i px = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(gx)), _mm256_mullo_epi32(lane, step_x));
+    const __m256i py = _mm256_add_epi32(_mm256_set1_epi32(static_cast<int>(gy)), _mm256_mullo_epi32(lane, step_y));
+    const __m256i ix = _mm256_srai_epi32(px, 16), iy = _mm256_srai_epi32(py, 16);
+    // Every tap inside, and the word read for the right taps too: ix + 2 < w
+    // and iy + 1 < h for all lanes.
+    const __m256i bad = _mm256_or_si256(_mm256_cmpgt_epi32(_mm256_add_epi32(ix, _mm256_set1_epi32(3)), _mm256_set1_epi32(w)),
+                                        _mm256_cmpgt_epi32(_mm256_add_epi32(iy, _mm256_set1_epi32(2)), _mm256_set1_epi32(h)));
+    if (!_mm256_testz_si256(bad, bad)) break;
+    const __m256i ax = _mm256_and_si256(_mm256_srai_epi32(px, 8), byte);
+    const __m256i ay = _mm256_and_si256(_mm256_srai_epi32(py, 8), byte);
+    const __m256i bx = _mm256_sub_epi32(k256, ax), by = _mm256_sub_epi32(k256, ay);
+    const __m256i w00 = _mm256_mullo_epi32(bx, by), w01 = _mm256_mullo_epi32(ax, by);
+    const __m256i w10 = _mm256_mullo_epi32(bx, ay), w11 = _mm256_mullo_epi32(ax, ay);
+    __m256i t00, t01, t10, t11;
+    const int ix0 = _mm256_extract_epi32(ix, 0), iy0 = _mm256_extract_epi32(iy, 0);
+    const __m256i run = _mm256_add_epi32(_mm256_set1_epi32(ix0), lane);
+    const __m256i same = _mm256_and_si256(_mm256_cmpeq_epi32(ix, run),
+                                          _mm256_cmpeq_epi32(iy, _mm256_set1_epi32(iy0)));
+    if (_mm256_movemask_epi8(same) == -1) {
+      // The usual case for a small roll: the group reads 9 consecutive
+      // pixels of two rows. Each 128-bit lane loads 16 bytes (4 pixels and
+      // the next) and shuffles them into the pixels' words.
+      const uint8_t* p0 = left.ptr<uint8_t>(iy0) + 3 * static_cast<size_t>(ix0);
+      const uint8_t* p1 = p0 + left.step[0];
+      const __m256i r0 = _mm256_loadu2_m128i(reinterpret_cast<const __m128i*>(p0 + 12),
+                                             reinterpret_cast<const __m128i*>(p0));
+      const __m256i r1 = _mm256_loadu2_m128i(reinterpret_cast<const __m128i*>(p1 + 12),
+                                             reinterpret_cast<const __m128i*>(p1));
+      const __m256i left_tap = _mm256_setr_epi8(0, 1, 2, 3, 3, 4, 5, 6, 6, 7, 8, 9, 9, 10, 11, 12,  //
+                                                0, 1, 2, 3, 3, 4, 5, 6, 6, 7, 8, 9, 9, 10, 11, 12);
+      const __m256i right_tap = _mm256_setr_epi8(3, 4, 5, 6, 6, 7, 8, 9, 9, 10, 11, 12, 12, 13, 14, 15,  //
+                                                 3, 4, 5, 6, 6, 7, 8, 9, 9, 10, 11, 12, 12, 13, 14, 15);
+      t00 = _mm256_shuffle_epi8(r0, left_tap);
+      t01 = _mm256_shuffle_epi8(r0, right_tap);
+      t10 = _mm256_shuffle_epi8(r1, left_tap);
+      t11 = _mm256_shuffle_epi8(r1, right_tap);
+    } else {
+      const __m256i off = _mm256_add_epi32(_mm256_mullo_epi32(iy, step), _mm256_mullo_epi32(ix, three));
+      const __m256i off1 = _mm256_add_epi32(off, three);
+      t00 = _mm256_i32gather_epi32(base, off, 1);
+      t01 = _mm256_i32gather_epi32(base, off1, 1);
+      t10 = _mm256_i32gather_epi32(base, _mm256_add_epi32(off, step), 1);
+      t11 = _mm256_i32gather_epi32(base, _mm256_add_epi32(off1, step), 1);
+    }
+    __m256i result = _mm256_setzero_si256();
+    for (int c = 0; c < 3; ++c) {
+      // The channel's byte of each tap's word (a lambda would not inherit
+      // the target attribute).
+      const __m128i shift = _mm_cvtsi32_si128(8 * c);
+      const __m256i c00 = _mm256_and_si256(_mm256_srl_epi32(t00, shift), byte);
+      const __m256i c01 = _mm256_and_si256(_mm256_srl_epi32(t01, shift), byte);
+      const __m256i c10 = _mm256_and_si256(_mm256_srl_epi32(t10, shift), byte);
+      const __m256i c11 = _mm256_and_si256(_mm256_srl_epi32(t11, shift), byte);
+      __m256i v = _mm256_mullo_epi32(c00, w00);
+      v = _mm256_add_epi32(v, _mm256_mullo_epi32(c01, w01));
+      v = _mm256_add_epi32(v, _mm256_mullo_epi32(c10, w10));
+      v = _mm256_add_epi32(v, _mm256_mullo_epi32(c11, w11));
+      v = _mm256_srli_epi32(_mm256_add_epi32(v, half), 16);
+      result = _mm256_or_si256(result, _mm256_sll_epi32(v, shift));
+    }
+    const __m256i packed = _mm256_shuffle_epi8(result, pack);
+    uint8_t* o = out + 3 * x;
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(o), _mm256_castsi256_si128(packed));
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(o + 12), _mm256_extracti128_si256(packed, 1));
+  }
+  return x;
+}
+#endif
+
+}  // namespace
+
 void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned,
-                       cv::Mat& aligned) {
+                       cv::Mat& aligned, bool use_avx2) {
   if (left.empty()) throw std::invalid_argument("WarpLeftToAligned: empty image");
   if (left.depth() != CV_8U || left.channels() > 4)
     throw std::invalid_argument("WarpLeftToAligned: image must be 8-bit with 1 to 4 channels");
@@ -465,6 +572,8 @@ void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned
   // each tap clamped to the image (cv::BORDER_REPLICATE).
   aligned.create(left.size(), left.type());
   const int w = left.cols, h = left.rows, cn = left.channels();
+  const bool avx2 = use_avx2 && CpuHasAvx2Fma();
+  (void)avx2;
   const cv::Matx23d& m = left_from_aligned;
   // Source coordinates in 16.16 fixed point, stepped along the row: over
   // 8192 columns the rounding of the step adds < 0.07 px.
@@ -478,30 +587,46 @@ void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned
     uint8_t* out = aligned.ptr<uint8_t>(y);
     int64_t fx = std::llround((m(0, 1) * y + m(0, 2)) * kOne);
     int64_t fy = std::llround((m(1, 1) * y + m(1, 2)) * kOne);
-    for (int x = 0; x < w; ++x, fx += dx_x, fy += dy_x) {
-      const int64_t ix = fx >> 16, iy = fy >> 16;  // floor
-      const int ax = static_cast<int>((fx >> 8) & 255), ay = static_cast<int>((fy >> 8) & 255);
-      const int w00 = (256 - ax) * (256 - ay), w01 = ax * (256 - ay);
-      const int w10 = (256 - ax) * ay, w11 = ax * ay;
-      uint8_t* o = out + x * cn;
-      if (cn == 3 && ix >= 0 && iy >= 0 && ix + 1 < w && iy + 1 < h) {
-        // Inside: no clamping, the three channels unrolled.
-        const uint8_t* p0 = left.data + static_cast<size_t>(iy) * step + static_cast<size_t>(ix) * 3;
-        const uint8_t* p1 = p0 + step;
-        o[0] = static_cast<uint8_t>((p0[0] * w00 + p0[3] * w01 + p1[0] * w10 + p1[3] * w11 + 32768) >> 16);
-        o[1] = static_cast<uint8_t>((p0[1] * w00 + p0[4] * w01 + p1[1] * w10 + p1[4] * w11 + 32768) >> 16);
-        o[2] = static_cast<uint8_t>((p0[2] * w00 + p0[5] * w01 + p1[2] * w10 + p1[5] * w11 + 32768) >> 16);
-        continue;
+    // Colour rows with AVX2: vector groups as far as they go (to a group
+    // with a tap outside the image, or the row's end), then a group of
+    // scalar pixels (border-clamped as needed), and again.
+    int x = 0;
+    for (;;) {
+#ifdef RAVEN_HAVE_AVX2_TARGET
+      if (cn == 3 && avx2) {
+        const int stop = x + WarpRowBgrAvx2(left, w, h, fx, fy, dx_x, dy_x, out + 3 * x, w - x);
+        fx += (stop - x) * dx_x;
+        fy += (stop - x) * dy_x;
+        x = stop;
       }
-      const int x0 = tap(ix, w), x1 = tap(ix + 1, w);
-      const int y0 = tap(iy, h), y1 = tap(iy + 1, h);
-      const uint8_t* p00 = left.ptr<uint8_t>(y0) + x0 * cn;
-      const uint8_t* p01 = left.ptr<uint8_t>(y0) + x1 * cn;
-      const uint8_t* p10 = left.ptr<uint8_t>(y1) + x0 * cn;
-      const uint8_t* p11 = left.ptr<uint8_t>(y1) + x1 * cn;
-      for (int c = 0; c < cn; ++c)
-        o[c] = static_cast<uint8_t>(
-            (p00[c] * w00 + p01[c] * w01 + p10[c] * w10 + p11[c] * w11 + 32768) >> 16);
+#endif
+      if (x >= w) break;
+      const int end = std::min(w, x + 8);
+      for (; x < end; ++x, fx += dx_x, fy += dy_x) {
+        const int64_t ix = fx >> 16, iy = fy >> 16;  // floor
+        const int ax = static_cast<int>((fx >> 8) & 255), ay = static_cast<int>((fy >> 8) & 255);
+        const int w00 = (256 - ax) * (256 - ay), w01 = ax * (256 - ay);
+        const int w10 = (256 - ax) * ay, w11 = ax * ay;
+        uint8_t* o = out + x * cn;
+        if (cn == 3 && ix >= 0 && iy >= 0 && ix + 1 < w && iy + 1 < h) {
+          // Inside: no clamping, the three channels unrolled.
+          const uint8_t* p0 = left.data + static_cast<size_t>(iy) * step + static_cast<size_t>(ix) * 3;
+          const uint8_t* p1 = p0 + step;
+          o[0] = static_cast<uint8_t>((p0[0] * w00 + p0[3] * w01 + p1[0] * w10 + p1[3] * w11 + 32768) >> 16);
+          o[1] = static_cast<uint8_t>((p0[1] * w00 + p0[4] * w01 + p1[1] * w10 + p1[4] * w11 + 32768) >> 16);
+          o[2] = static_cast<uint8_t>((p0[2] * w00 + p0[5] * w01 + p1[2] * w10 + p1[5] * w11 + 32768) >> 16);
+          continue;
+        }
+        const int x0 = tap(ix, w), x1 = tap(ix + 1, w);
+        const int y0 = tap(iy, h), y1 = tap(iy + 1, h);
+        const uint8_t* p00 = left.ptr<uint8_t>(y0) + x0 * cn;
+        const uint8_t* p01 = left.ptr<uint8_t>(y0) + x1 * cn;
+        const uint8_t* p10 = left.ptr<uint8_t>(y1) + x0 * cn;
+        const uint8_t* p11 = left.ptr<uint8_t>(y1) + x1 * cn;
+        for (int c = 0; c < cn; ++c)
+          o[c] = static_cast<uint8_t>(
+              (p00[c] * w00 + p01[c] * w01 + p10[c] * w10 + p11[c] * w11 + 32768) >> 16);
+      }
     }
   }
 }

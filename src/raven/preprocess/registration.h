@@ -218,9 +218,11 @@ cv::Matx23d LeftFromAligned(double shift_px, double roll_deg, cv::Size size,
 
 // The alternative: warp the left image once into the right's row frame
 // (bilinear, border replicated). `aligned` is reallocated only when its
-// size or type changes.
+// size or type changes. Colour images take an AVX2 path (taps gathered, 8
+// pixels at a time) when the CPU has it; use_avx2 = false runs the scalar
+// loop, which gives the same bytes.
 void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned,
-                       cv::Mat& aligned);
+                       cv::Mat& aligned, bool use_avx2 = true);
 
 // --- Over the frames of a video ------------------------------------------
 

@@ -198,6 +198,25 @@ TEST(Registration, WarpAndMappedBandAgree) {
 // avoid cv::warpAffine's per-call allocations), on a random image of an
 // awkward size: shifts, rolls and a disparity offset, including maps that
 // reach past the border (replicated).
+// The AVX2 path (gathered taps, 8 pixels at a time) and the scalar loop
+// give the same bytes, inside and at the borders (maps that move the image
+// partly outside), for a view with padding between rows too.
+TEST(Registration, WarpVectorAndScalarPathsAgree) {
+  cv::Mat big(131, 203, CV_8UC3);
+  cv::randu(big, cv::Scalar::all(0), cv::Scalar::all(256));
+  const cv::Mat view = big(cv::Rect(5, 3, 181, 117));  // not continuous
+  for (const cv::Mat& left : {big, view})
+    for (const auto& [shift, roll, offset] :
+         {std::tuple{0.0, 0.0, 0.0}, std::tuple{-3.5, 1.7, 0.0}, std::tuple{2.25, -3.0, 0.6},
+          std::tuple{9.7, 2.5, -1.3}, std::tuple{-40.0, 8.0, 25.0}, std::tuple{0.4, -0.2, -60.0}}) {
+      const cv::Matx23d m = LeftFromAligned(shift, roll, left.size(), offset);
+      cv::Mat vector, scalar;
+      WarpLeftToAligned(left, m, vector, true);
+      WarpLeftToAligned(left, m, scalar, false);
+      EXPECT_EQ(cv::norm(vector, scalar, cv::NORM_INF), 0) << shift << " " << roll << " " << offset;
+    }
+}
+
 TEST(Registration, WarpMatchesOpenCvsWarpAffine) {
   cv::Mat left(37, 53, CV_8UC3);
   cv::randu(left, cv::Scalar::all(0), cv::Scalar::all(256));
