@@ -20,8 +20,9 @@ namespace {
 
 constexpr double kDegToRad = std::numbers::pi / 180.0;
 // Columns of padding after the left green plane, at least: the SAD search
-// reads at most 15 bytes past a row's last needed pixel (hi <= W - 1 - r - x),
-// and a Lucas-Kanade row reads `lanes` + 1 bytes from its first column.
+// reads at most 31 bytes past a row's last needed pixel (hi <= W - 1 - r - x),
+// and a Lucas-Kanade row reads `lanes` + 1 bytes from its first column (the
+// portable kernel 17: one 16-byte load at the column after it).
 constexpr int kSadPad = 32;
 
 // One Lucas-Kanade iteration's sums over a left patch read on an unrotated
@@ -58,8 +59,15 @@ PatchSums LkPatchSumsScalar(const uint8_t* top_left, size_t step, float ax, floa
 }
 
 #if CV_SIMD128
-inline cv::v_float32x4 LoadFloat4(const uint8_t* p) {
-  return cv::v_cvt_f32(cv::v_reinterpret_as_s32(cv::v_load_expand_q(p)));
+// Pixels p[0..7] as two float vectors. One 16-byte load (the rows are
+// padded past the patch): cv::v_load_expand_q would read an unaligned int.
+inline void LoadFloat8Halves(const uint8_t* p, cv::v_float32x4& lo, cv::v_float32x4& hi) {
+  cv::v_uint16x8 w, unused;
+  cv::v_expand(cv::v_load(p), w, unused);
+  cv::v_uint32x4 a, b;
+  cv::v_expand(w, a, b);
+  lo = cv::v_cvt_f32(cv::v_reinterpret_as_s32(a));
+  hi = cv::v_cvt_f32(cv::v_reinterpret_as_s32(b));
 }
 
 // 8 lanes as two 4-lane halves.
@@ -72,10 +80,14 @@ PatchSums LkPatchSums8(const uint8_t* top_left, size_t step, float ax, float ay,
   for (int i = 0; i < rows; ++i) {
     const uint8_t* p = top_left + static_cast<size_t>(i) * step;
     const uint8_t* q = p + step;
+    cv::v_float32x4 p0[2], p1[2], q0[2], q1[2];
+    LoadFloat8Halves(p, p0[0], p0[1]);
+    LoadFloat8Halves(p + 1, p1[0], p1[1]);
+    LoadFloat8Halves(q, q0[0], q0[1]);
+    LoadFloat8Halves(q + 1, q1[0], q1[1]);
     for (int h = 0; h < 2; ++h) {
       const int o = 4 * h;
-      const cv::v_float32x4 v = w00 * LoadFloat4(p + o) + w01 * LoadFloat4(p + o + 1) +
-                                w10 * LoadFloat4(q + o) + w11 * LoadFloat4(q + o + 1);
+      const cv::v_float32x4 v = w00 * p0[h] + w01 * p1[h] + w10 * q0[h] + w11 * q1[h];
       const cv::v_float32x4 mv = (h == 0 ? m_lo : m_hi) * v;
       s += mv;
       ss += mv * v;
