@@ -8,6 +8,7 @@
 #define RAVEN_HAVE_AVX2_TARGET 1
 // Compiles one function (and what it inlines) for AVX2 + FMA.
 #define RAVEN_TARGET_AVX2 __attribute__((target("avx2,fma")))
+#include <immintrin.h>
 #endif
 
 namespace raven {
@@ -21,5 +22,16 @@ inline bool CpuHasAvx2Fma() {
   return false;
 #endif
 }
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// The sum of a vector's 8 floats, in one fixed order (halves, then pairs,
+// then the last two), for the AVX2 kernels.
+RAVEN_TARGET_AVX2 inline float Avx2HorizontalSum(__m256 x) {
+  __m128 s = _mm_add_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
+  s = _mm_add_ps(s, _mm_movehl_ps(s, s));
+  s = _mm_add_ss(s, _mm_movehdup_ps(s));
+  return _mm_cvtss_f32(s);
+}
+#endif
 
 }  // namespace raven

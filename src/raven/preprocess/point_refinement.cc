@@ -105,12 +105,6 @@ PatchSums LkPatchSums8(const uint8_t* top_left, size_t step, float ax, float ay,
 #endif
 
 #ifdef RAVEN_HAVE_AVX2_TARGET
-RAVEN_TARGET_AVX2 inline float HorizontalSum(__m256 v) {
-  const __m128 h = _mm_add_ps(_mm256_castps256_ps128(v), _mm256_extractf128_ps(v, 1));
-  const __m128 d = _mm_add_ps(h, _mm_movehl_ps(h, h));
-  return _mm_cvtss_f32(_mm_add_ss(d, _mm_shuffle_ps(d, d, 1)));
-}
-
 RAVEN_TARGET_AVX2 inline __m256 LoadFloat8(const uint8_t* p) {
   return _mm256_cvtepi32_ps(
       _mm256_cvtepu8_epi32(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(p))));
@@ -136,7 +130,7 @@ RAVEN_TARGET_AVX2 PatchSums LkPatchSums8Avx2(const uint8_t* top_left, size_t ste
     sx = _mm256_fmadd_ps(_mm256_loadu_ps(gx + 8 * i), v, sx);
     sy = _mm256_fmadd_ps(_mm256_loadu_ps(gy + 8 * i), v, sy);
   }
-  return {HorizontalSum(s), HorizontalSum(ss), HorizontalSum(sx), HorizontalSum(sy)};
+  return {Avx2HorizontalSum(s), Avx2HorizontalSum(ss), Avx2HorizontalSum(sx), Avx2HorizontalSum(sy)};
 }
 #endif
 
@@ -319,16 +313,16 @@ RAVEN_TARGET_AVX2 bool BuildTemplate7Avx2(const cv::Mat& right, double cos_roll,
     syv = _mm256_fmadd_ps(gy, v, syv);
   }
   const double n = side * side;
-  const double sum = HorizontalSum(sv);
+  const double sum = Avx2HorizontalSum(sv);
   cand.mean = sum / n;
-  cand.variance = HorizontalSum(svv) - sum * cand.mean;
-  cand.hxx = HorizontalSum(sxx);
-  cand.hxy = HorizontalSum(sxy);
-  cand.hyy = HorizontalSum(syy);
-  cand.sum_gx = HorizontalSum(sx);
-  cand.sum_gy = HorizontalSum(sy);
-  cand.gx_dev = HorizontalSum(sxv) - cand.mean * cand.sum_gx;
-  cand.gy_dev = HorizontalSum(syv) - cand.mean * cand.sum_gy;
+  cand.variance = Avx2HorizontalSum(svv) - sum * cand.mean;
+  cand.hxx = Avx2HorizontalSum(sxx);
+  cand.hxy = Avx2HorizontalSum(sxy);
+  cand.hyy = Avx2HorizontalSum(syy);
+  cand.sum_gx = Avx2HorizontalSum(sx);
+  cand.sum_gy = Avx2HorizontalSum(sy);
+  cand.gx_dev = Avx2HorizontalSum(sxv) - cand.mean * cand.sum_gx;
+  cand.gy_dev = Avx2HorizontalSum(syv) - cand.mean * cand.sum_gy;
   cand.det = cand.hxx * cand.hyy - cand.hxy * cand.hxy;
   return cand.det > 1e-6 * (cand.hxx + cand.hyy) * (cand.hxx + cand.hyy) && cand.variance > 1e-3 * n;
 }

@@ -202,6 +202,15 @@ void CheckPair(const cv::Mat& left, const cv::Mat& right) {
     throw std::invalid_argument("EstimateRegistration: images must be at least 8x8");
 }
 
+// Resets an estimate, keeping its strips' capacity (no allocation per
+// frame in the Registrar); the strips are left empty.
+void FreshEstimate(RegistrationEstimate& est) {
+  std::vector<StripShift> strips_buffer = std::move(est.strips);
+  est = RegistrationEstimate{};
+  est.strips = std::move(strips_buffer);
+  est.strips.clear();
+}
+
 // The points' agreement with one shift and roll: enough of them, most of
 // them on one line, and little scatter about it.
 double PointAgreement(const RegistrationOptions& options, const PointRefinementResult& r) {
@@ -371,11 +380,7 @@ void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
     fit = FitLine(ws.strips, centre);
   }
 
-  // A fresh estimate that keeps its strips' capacity (no allocation per
-  // frame in the Registrar).
-  std::vector<StripShift> strips_buffer = std::move(est.strips);
-  est = RegistrationEstimate{};
-  est.strips = std::move(strips_buffer);
+  FreshEstimate(est);
   est.strips.assign(ws.strips.begin(), ws.strips.end());
   est.strips_used = fit.used;
   if (fit.used < 2) return;  // no usable estimate: confidence 0
@@ -430,10 +435,7 @@ void TrackRegistration(const cv::Mat& left, const cv::Mat& right, double shift_p
   CheckPair(left, right);
   if (const std::string e = options.Check(); !e.empty())
     throw std::invalid_argument("RegistrationOptions." + e);
-  std::vector<StripShift> strips_buffer = std::move(est.strips);
-  est = RegistrationEstimate{};
-  est.strips = std::move(strips_buffer);
-  est.strips.clear();
+  FreshEstimate(est);
   est.tracked = true;
   est.shift_px = shift_px;
   est.roll_deg = roll_deg;

@@ -122,13 +122,6 @@ RAVEN_AVX2 inline __m256 AbsDiff(__m256 a, __m256 v) {
   return _mm256_andnot_ps(_mm256_set1_ps(-0.0f), _mm256_sub_ps(a, v));
 }
 
-RAVEN_AVX2 inline float HorizontalSum(__m256 x) {
-  __m128 s = _mm_add_ps(_mm256_castps256_ps128(x), _mm256_extractf128_ps(x, 1));
-  s = _mm_add_ps(s, _mm_movehl_ps(s, s));
-  s = _mm_add_ss(s, _mm_movehdup_ps(s));
-  return _mm_cvtss_f32(s);
-}
-
 // fma(w, |a - v|, acc) on one float, the scalar lanes' order.
 RAVEN_AVX2 inline float ScalarTerm(float w, float a, float v, float acc) {
   const __m128 d = _mm_andnot_ps(_mm_set_ss(-0.0f), _mm_sub_ss(_mm_set_ss(a), _mm_set_ss(v)));
@@ -153,7 +146,7 @@ RAVEN_AVX2 float Avx2Sum(const float* w, const float* a, const float* v, int n, 
     acc1 = _mm256_fmadd_ps(_mm256_loadu_ps(w + i + 24),
                            AbsDiff(_mm256_loadu_ps(a + i + 24), _mm256_loadu_ps(v + i + 24)), acc1);
     if (kBounded && i + 32 < n) {
-      const float partial = HorizontalSum(_mm256_add_ps(acc0, acc1)) * scale;
+      const float partial = Avx2HorizontalSum(_mm256_add_ps(acc0, acc1)) * scale;
       if (partial > 1.0f) return partial;
     }
   }
@@ -166,7 +159,7 @@ RAVEN_AVX2 float Avx2Sum(const float* w, const float* a, const float* v, int n, 
     acc1 = _mm256_fmadd_ps(_mm256_maskload_ps(w + i, mask),
                            AbsDiff(_mm256_maskload_ps(a + i, mask), _mm256_maskload_ps(v + i, mask)), acc1);
   }
-  return HorizontalSum(_mm256_add_ps(acc0, acc1)) * scale;
+  return Avx2HorizontalSum(_mm256_add_ps(acc0, acc1)) * scale;
 }
 
 RAVEN_AVX2 float Avx2WeightedL1(const float* w, const float* a, const float* v, int n) {
