@@ -203,6 +203,92 @@ double ColourCrossErrorAt(const ColourBand& a, const ColourBand& b, double shift
   return sum / overlap;
 }
 
+namespace {
+
+// The minimum over t in (0, 1) of the mean colour distance between band a
+// and band b read at i + whole + t, b linearly interpolated - the quantity
+// ColourCrossErrorAt gives for a shift of whole + t. Each sample's distance
+// |u + t v| (u = a_i - b_j, v = b_j - b_j+1) is the norm of an affine
+// function of t, so the mean is convex: its minimum is where the derivative
+// changes sign, found by Newton steps kept inside a bisection bracket. This
+// replaces a golden-section search of 26 evaluations by about five, with
+// the minimum to 1e-7 px rather than 1e-5 px.
+struct InterpolatedMinimum {
+  bool valid = false;  // false when the overlap at fractional shifts is below min_overlap
+  double t = 0;        // the minimising fraction, [0, 1]
+  double error = 0;    // the mean colour distance there
+};
+
+InterpolatedMinimum MinimiseInterpolatedError(const ColourBand& a, const ColourBand& b, int whole,
+                                              int min_overlap) {
+  InterpolatedMinimum m;
+  // The overlap for t > 0 (sample i meets b between j and j + 1).
+  const int begin = std::max(0, -whole);
+  const int end = std::min(a.size(), b.size() - whole - 1);
+  const int overlap = end - begin;
+  if (overlap < min_overlap || overlap <= 0) return m;
+  m.valid = true;
+  // First and second derivative of the summed distance at t, and the sum.
+  const auto derivatives = [&](double t, double& d1, double& d2, double& sum) {
+    d1 = d2 = sum = 0;
+    for (int i = begin; i < end; ++i) {
+      const int j = i + whole;
+      const double vb = static_cast<double>(b.b[j]) - b.b[j + 1];
+      const double vg = static_cast<double>(b.g[j]) - b.g[j + 1];
+      const double vr = static_cast<double>(b.r[j]) - b.r[j + 1];
+      const double wb = a.b[i] - b.b[j] + t * vb, wg = a.g[i] - b.g[j] + t * vg,
+                   wr = a.r[i] - b.r[j] + t * vr;
+      const double n2 = wb * wb + wg * wg + wr * wr;
+      const double n = std::sqrt(n2);
+      sum += n;
+      if (n < 1e-12) continue;  // a kink of this term: no slope of its own
+      const double wv = wb * vb + wg * vg + wr * vr;
+      const double vv = vb * vb + vg * vg + vr * vr;
+      d1 += wv / n;
+      d2 += (vv - wv * wv / n2) / n;
+    }
+  };
+  double d1, d2, sum;
+  double lo = 0, hi = 1;
+  derivatives(lo, d1, d2, sum);
+  if (d1 >= 0) {
+    m.t = 0;
+    m.error = sum / overlap;
+    return m;
+  }
+  derivatives(hi, d1, d2, sum);
+  if (d1 <= 0) {
+    m.t = 1;
+    m.error = sum / overlap;
+    return m;
+  }
+  // d1 < 0 at lo, > 0 at hi: Newton steps from the middle, a bisection
+  // instead whenever a step would leave the bracket or would not halve it
+  // (near a term's kink Newton alone oscillates).
+  double t = 0.5, step = hi - lo, last_step = step;
+  for (int iteration = 0; iteration < 64; ++iteration) {
+    derivatives(t, d1, d2, sum);
+    if (d1 < 0) lo = t; else hi = t;
+    const double newton = d2 > 0 ? t - d1 / d2 : -1.0;
+    if (newton > lo && newton < hi && std::abs(2 * d1) <= std::abs(last_step * d2)) {
+      last_step = step;
+      step = newton - t;
+      t = newton;
+    } else {
+      last_step = step;
+      step = 0.5 * (hi - lo);
+      t = lo + step;
+    }
+    if (std::abs(step) < 1e-7) break;
+  }
+  derivatives(t, d1, d2, sum);
+  m.t = t;
+  m.error = sum / overlap;
+  return m;
+}
+
+}  // namespace
+
 ColourCrossResult ColourCrossOptimize(const ColourBand& a, const ColourBand& b,
                                       const ColourCrossOptions& options,
                                       ColourCrossWorkspace& workspace) {
@@ -239,34 +325,12 @@ ColourCrossResult ColourCrossOptimize(const ColourBand& a, const ColourBand& b,
       const double rise = std::max(em, ep) - e0;
       if (rise > 0) delta = 0.5 * (em - ep) / rise;
     } else if (options.subpixel == SubpixelFit::kInterpolated) {
-      // Golden-section search of the interpolated error on the side of the
-      // lower neighbour (the minimum lies between the best shift and it).
-      const double lo0 = em < ep ? -1.0 : 0.0;
-      double lo = lo0, hi = lo0 + 1.0;
-      constexpr double kInvPhi = 0.6180339887498949;
-      double x1 = hi - kInvPhi * (hi - lo), x2 = lo + kInvPhi * (hi - lo);
-      auto at = [&](double d) {
-        const double v = ColourCrossErrorAt(a, b, result.shift + d, options.min_overlap);
-        return std::isnan(v) ? std::numeric_limits<double>::infinity() : v;
-      };
-      double f1 = at(x1), f2 = at(x2);
-      for (int iteration = 0; iteration < 24; ++iteration) {  // 0.618^24 < 1e-5 px
-        if (f1 < f2) {
-          hi = x2;
-          x2 = x1;
-          f2 = f1;
-          x1 = hi - kInvPhi * (hi - lo);
-          f1 = at(x1);
-        } else {
-          lo = x1;
-          x1 = x2;
-          f1 = f2;
-          x2 = lo + kInvPhi * (hi - lo);
-          f2 = at(x2);
-        }
-      }
-      delta = 0.5 * (lo + hi);
-      if (std::min(f1, f2) > e0) delta = 0;  // the whole-sample minimum is best
+      // The minimum of the interpolated error lies between the best shift
+      // and its lower neighbour; on that interval the error is convex (see
+      // InterpolatedMinimum), so its minimum is found exactly.
+      const int lo0 = em < ep ? -1 : 0;
+      const InterpolatedMinimum m = MinimiseInterpolatedError(a, b, result.shift + lo0, options.min_overlap);
+      delta = m.valid && !(m.error > e0) ? lo0 + m.t : 0.0;  // else the whole-sample minimum is best
     }
     result.shift_subpx = result.shift + std::clamp(delta, -0.5, 0.5);
   }

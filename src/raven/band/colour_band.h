@@ -60,8 +60,10 @@ enum class SubpixelFit {
   kEquiangular,  // symmetric V through the three points: suits the L2 colour
                  // distance, whose error curve is V-shaped near the minimum
   kInterpolated, // minimise the error itself at fractional shifts, band b
-                 // linearly interpolated, by golden-section search over
-                 // [shift - 1, shift + 1]: no assumption on the curve's shape
+                 // linearly interpolated, over [shift - 1, shift + 1]: no
+                 // assumption on the curve's shape (between two whole shifts
+                 // the error is convex, and its minimum is found by
+                 // safeguarded Newton steps)
 };
 
 struct ColourCrossOptions {

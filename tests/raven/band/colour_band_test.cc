@@ -1,6 +1,8 @@
 #include "raven/band/colour_band.h"
 
+#include <algorithm>
 #include <cmath>
+#include <limits>
 #include <random>
 #include <utility>
 #include <vector>
@@ -130,6 +132,53 @@ INSTANTIATE_TEST_SUITE_P(Fits, Subpixel,
                              default: return "Interpolated";
                            }
                          });
+
+// The interpolated fit lands on the minimum of the interpolated error
+// itself, on the side of the lower neighbour and within half a sample of the
+// whole shift: on noisy smooth bands, the fit equals the best of a 1e-3 px
+// scan of that side (clamped to +-0.5) to 2e-3 px, with an error no higher.
+TEST(ColourCross, InterpolatedFitIsTheMinimumOfTheInterpolatedError) {
+  std::mt19937 rng(5);
+  std::normal_distribution<float> noise(0.0f, 6.0f);
+  int interior = 0;
+  for (int trial = 0; trial < 200; ++trial) {
+    const double truth = 10.0 + 0.37 * trial / 7.0;
+    ColourBand a = BandFromFunction(6 + trial % 20, 0, Smooth);
+    ColourBand b = BandFromFunction(90, truth, Smooth);
+    for (int i = 0; i < b.size(); ++i) {
+      b.b[i] += noise(rng);
+      b.g[i] += noise(rng);
+      b.r[i] += noise(rng);
+    }
+    ColourCrossOptions options;
+    options.max_shift = 90 - a.size() - 1;
+    options.min_overlap = a.size();
+    options.subpixel = SubpixelFit::kInterpolated;
+    ColourCrossWorkspace ws;
+    const ColourCrossResult r = ColourCrossOptimize(a, b, options, ws);
+    ASSERT_TRUE(r.valid);
+    const int k = r.shift - options.min_shift;
+    ASSERT_TRUE(k > 0 && k + 1 < static_cast<int>(ws.errors.size())) << "trial " << trial;
+    const double lo0 = ws.errors[k - 1] < ws.errors[k + 1] ? -1.0 : 0.0;
+    double best = ws.errors[k], best_d = 0;
+    for (int step = 0; step <= 1000; ++step) {
+      const double d = lo0 + 1e-3 * step;
+      const double e = ColourCrossErrorAt(a, b, r.shift + d, options.min_overlap);
+      if (e < best) {
+        best = e;
+        best_d = d;
+      }
+    }
+    const double expected = r.shift + std::clamp(best_d, -0.5, 0.5);
+    EXPECT_NEAR(r.shift_subpx, expected, 2e-3) << "trial " << trial;
+    if (std::abs(best_d) < 0.5) {
+      EXPECT_LE(ColourCrossErrorAt(a, b, r.shift_subpx, options.min_overlap), best + 1e-4)
+          << "trial " << trial;
+      ++interior;
+    }
+  }
+  EXPECT_GT(interior, 150);
+}
 
 TEST(ColourCross, PeriodicStructureIsAmbiguous) {
   // A picket fence: every period matches equally well.
