@@ -200,4 +200,62 @@ int FuseWindowsByRange(const std::vector<RangedWindow>& in, const FuseOptions& o
   return fusions;
 }
 
+int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const int> order,
+                             double min_iou, const cv::Size& image, int cell_px,
+                             NearDuplicateWorkspace& ws, std::vector<cv::Rect>& kept) {
+  if (!(min_iou > 0 && min_iou <= 1))
+    throw std::invalid_argument("DropNearDuplicateWindows: min_iou must be in (0, 1]");
+  if (cell_px < 1) throw std::invalid_argument("DropNearDuplicateWindows: cell_px must be >= 1");
+  const cv::Rect frame(0, 0, image.width, image.height);
+  kept.clear();
+  const int cols = (image.width + cell_px - 1) / cell_px, rows = (image.height + cell_px - 1) / cell_px;
+  ws.cell_head.assign(static_cast<size_t>(cols) * rows, -1);
+  ws.entry_next.clear();
+  ws.entry_kept.clear();
+  ws.tested.clear();
+  int dropped = 0;
+  for (const int i : order) {
+    if (i < 0 || static_cast<size_t>(i) >= rects.size())
+      throw std::invalid_argument("DropNearDuplicateWindows: order names no rect");
+    const cv::Rect& r = rects[i];
+    if (r.width <= 0 || r.height <= 0 || (r & frame) != r)
+      throw std::invalid_argument("DropNearDuplicateWindows: rect outside the image or empty");
+    // The cells r covers; a kept window sharing a pixel with r is listed in
+    // at least one of them.
+    const int c0 = r.x / cell_px, c1 = (r.x + r.width - 1) / cell_px;
+    const int r0 = r.y / cell_px, r1 = (r.y + r.height - 1) / cell_px;
+    bool duplicate = false;
+    for (int cy = r0; cy <= r1 && !duplicate; ++cy) {
+      for (int cx = c0; cx <= c1 && !duplicate; ++cx) {
+        for (int e = ws.cell_head[cy * cols + cx]; e >= 0; e = ws.entry_next[e]) {
+          const int k = ws.entry_kept[e];
+          if (ws.tested[k] == i) continue;  // met in an earlier cell
+          ws.tested[k] = i;
+          const cv::Rect& other = kept[k];
+          const double inter = (r & other).area();
+          if (inter > 0 && inter >= min_iou * (r.area() + other.area() - inter)) {
+            duplicate = true;
+            break;
+          }
+        }
+      }
+    }
+    if (duplicate) {
+      ++dropped;
+      continue;
+    }
+    const int k = static_cast<int>(kept.size());
+    kept.push_back(r);
+    ws.tested.push_back(-1);
+    for (int cy = r0; cy <= r1; ++cy) {
+      for (int cx = c0; cx <= c1; ++cx) {
+        ws.entry_next.push_back(ws.cell_head[cy * cols + cx]);
+        ws.entry_kept.push_back(k);
+        ws.cell_head[cy * cols + cx] = static_cast<int>(ws.entry_kept.size()) - 1;
+      }
+    }
+  }
+  return dropped;
+}
+
 }  // namespace raven

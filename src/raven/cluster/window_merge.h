@@ -13,6 +13,7 @@
 
 #include <cstdint>
 #include <opencv2/core.hpp>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -115,6 +116,30 @@ struct FuseOptions {
 // the options are invalid or a disparity is not finite.
 int FuseWindowsByRange(const std::vector<RangedWindow>& in, const FuseOptions& options,
                        std::vector<RangedWindow>& out);
+
+// ---- Near-duplicate windows ------------------------------------------
+
+// A grid of cells over the image, each listing the kept windows that touch
+// it, so that a window is compared only with the kept windows near it. Its
+// vectors keep their capacity between frames.
+struct NearDuplicateWorkspace {
+  std::vector<int> cell_head;   // per cell: first entry, -1 when empty
+  std::vector<int> entry_next;  // per entry: next entry of its cell, -1 at the end
+  std::vector<int> entry_kept;  // per entry: index into `kept`
+  std::vector<int> tested;      // per kept window: the last candidate compared with it
+};
+
+// Visits rects in `order` and keeps each unless it overlaps an already kept
+// one with an intersection over union of at least min_iou (sharing a pixel,
+// and inter >= min_iou * union). kept: the kept rects in visiting order
+// (overwritten). The same answer as comparing each with every kept window,
+// in time proportional to the neighbours: cell_px is the grid's cell side
+// (about the windows' size). Returns the number dropped. Rects must lie
+// inside image; throws std::invalid_argument otherwise, or when min_iou is
+// not in (0, 1] or cell_px < 1.
+int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const int> order,
+                             double min_iou, const cv::Size& image, int cell_px,
+                             NearDuplicateWorkspace& workspace, std::vector<cv::Rect>& kept);
 
 // True when a and b share at least one pixel.
 inline bool RectsOverlap(const cv::Rect& a, const cv::Rect& b) { return (a & b).area() > 0; }

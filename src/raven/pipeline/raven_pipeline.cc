@@ -153,22 +153,11 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       const int fa = zoom_.windows[a].feature_count, fb = zoom_.windows[b].feature_count;
       return fa != fb ? fa > fb : a < b;
     });
-    for (int i : order_) {
-      const cv::Rect& r = zoom_rects_[i];
-      bool duplicate = false;
-      for (const cv::Rect& kept : window_rects_) {
-        const double inter = (r & kept).area();
-        if (inter > 0 && inter >= options_.duplicate_iou * (r.area() + kept.area() - inter)) {
-          duplicate = true;
-          break;
-        }
-      }
-      if (duplicate) {
-        ++result.counts.duplicates_dropped;
-      } else {
-        window_rects_.push_back(r);
-      }
-    }
+    // Each window is compared only with the kept ones near it (a grid of
+    // two-bin cells): all pairs cost 0.2 ms a frame at 160x120.
+    result.counts.duplicates_dropped = DropNearDuplicateWindows(
+        zoom_rects_, order_, options_.duplicate_iou, right_used_->size(),
+        std::max(8, 2 * options_.zoom.bin_px), duplicate_workspace_, window_rects_);
   } else {
     window_rects_ = zoom_rects_;
   }

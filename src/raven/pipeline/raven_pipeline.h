@@ -157,6 +157,7 @@ class RavenPipeline final : public FramePipeline {
   WindowFitWorkspace fit_workspace_;
   std::vector<cv::Rect> window_rects_;
   std::vector<int> order_;
+  NearDuplicateWorkspace duplicate_workspace_;
   std::vector<WindowCorrespondence> correspondences_;
   CorrespondenceWorkspace correspondence_workspace_;
   std::vector<RangedWindow> ranged_in_, ranged_out_;

@@ -3,7 +3,9 @@
 #include <gmock/gmock.h>
 #include <gtest/gtest.h>
 
+#include <random>
 #include <stdexcept>
+#include <vector>
 
 namespace raven {
 namespace {
@@ -198,6 +200,72 @@ TEST(FuseWindowsByRange, EmptyInputOptionsAndBadValues) {
   EXPECT_EQ(hd.gap_px, 16);
   EXPECT_DOUBLE_EQ(hd.disparity_tolerance_px, 8.0);
   EXPECT_DOUBLE_EQ(hd.disparity_tolerance_rel, 0.10);
+}
+
+}  // namespace
+}  // namespace raven
+
+namespace raven {
+namespace {
+
+// The grid finds exactly the windows that comparing each with every kept
+// one finds: random windows of 2-40 px (many near-duplicates, some spanning
+// several cells), several cell sizes, and a few iou thresholds.
+TEST(DropNearDuplicateWindows, KeepsWhatTheAllPairsComparisonKeeps) {
+  std::mt19937 rng(11);
+  const cv::Size image(160, 120);
+  NearDuplicateWorkspace ws;
+  std::vector<cv::Rect> kept;
+  for (int trial = 0; trial < 60; ++trial) {
+    std::vector<cv::Rect> rects;
+    const int n = 20 + trial * 5;
+    for (int i = 0; i < n; ++i) {
+      const int w = std::uniform_int_distribution<int>(2, trial % 3 == 0 ? 40 : 12)(rng);
+      const int h = std::uniform_int_distribution<int>(2, 12)(rng);
+      const int x = std::uniform_int_distribution<int>(0, image.width - w)(rng);
+      const int y = std::uniform_int_distribution<int>(0, image.height - h)(rng);
+      rects.emplace_back(x, y, w, h);
+      if (i % 3 == 0) {  // a near-duplicate of it
+        cv::Rect d(x + 1, y, w, h + 1);
+        rects.push_back(d & cv::Rect(0, 0, image.width, image.height));
+      }
+    }
+    std::vector<int> order(rects.size());
+    for (size_t i = 0; i < order.size(); ++i) order[i] = static_cast<int>(order.size() - 1 - i);
+    const double iou = trial % 2 == 0 ? 0.7 : 0.3;
+    std::vector<cv::Rect> expected;
+    int expected_dropped = 0;
+    for (const int i : order) {
+      bool duplicate = false;
+      for (const cv::Rect& k : expected) {
+        const double inter = (rects[i] & k).area();
+        duplicate = duplicate || (inter > 0 && inter >= iou * (rects[i].area() + k.area() - inter));
+      }
+      if (duplicate) ++expected_dropped; else expected.push_back(rects[i]);
+    }
+    const int cell = 4 + trial % 5 * 6;
+    EXPECT_EQ(DropNearDuplicateWindows(rects, order, iou, image, cell, ws, kept), expected_dropped)
+        << "trial " << trial;
+    EXPECT_EQ(kept, expected) << "trial " << trial;
+  }
+}
+
+TEST(DropNearDuplicateWindows, RejectsBadArguments) {
+  NearDuplicateWorkspace ws;
+  std::vector<cv::Rect> kept;
+  const std::vector<cv::Rect> rects = {cv::Rect(0, 0, 4, 4), cv::Rect(10, 10, 4, 4)};
+  const std::vector<int> order = {1, 0};
+  EXPECT_EQ(DropNearDuplicateWindows(rects, order, 0.5, cv::Size(20, 20), 8, ws, kept), 0);
+  EXPECT_THAT(kept, ::testing::ElementsAre(rects[1], rects[0]));
+  EXPECT_THROW(DropNearDuplicateWindows(rects, order, 0.0, cv::Size(20, 20), 8, ws, kept),
+               std::invalid_argument);
+  EXPECT_THROW(DropNearDuplicateWindows(rects, order, 0.5, cv::Size(20, 20), 0, ws, kept),
+               std::invalid_argument);
+  EXPECT_THROW(DropNearDuplicateWindows(rects, order, 0.5, cv::Size(12, 12), 8, ws, kept),
+               std::invalid_argument);  // the second rect leaves the image
+  const std::vector<int> bad_order = {2};
+  EXPECT_THROW(DropNearDuplicateWindows(rects, bad_order, 0.5, cv::Size(20, 20), 8, ws, kept),
+               std::invalid_argument);
 }
 
 }  // namespace
