@@ -54,6 +54,35 @@ int RingColours(const cv::Mat& image, const cv::Rect& s, std::array<Bgr, 8>& out
   return n;
 }
 
+// The background colours as eight lanes of floats (exact: squared
+// distances are integers below 2^24), the missing ones repeating the
+// first: the nearest of them is found with two 4-lane vectors, not eight
+// scalar distances - the seed search and the hybrid fill ask for it for
+// every pixel they test.
+struct BackgroundColours {
+  alignas(32) float b[8], g[8], r[8];
+  BackgroundColours(const std::array<Bgr, 8>& ring, int n) {
+    for (int k = 0; k < 8; ++k) {
+      const Bgr& c = ring[k < n ? k : 0];
+      b[k] = static_cast<float>(c.b);
+      g[k] = static_cast<float>(c.g);
+      r[k] = static_cast<float>(c.r);
+    }
+  }
+  // The squared distance (eq. 3-1 before the root) to the nearest.
+  float Nearest2(const uint8_t* p) const {
+    const float cb = p[0], cg = p[1], cr = p[2];
+    float d[8];
+    for (int k = 0; k < 8; ++k) {
+      const float db = cb - b[k], dg = cg - g[k], dr = cr - r[k];
+      d[k] = db * db + dg * dg + dr * dr;
+    }
+    float m = d[0];
+    for (int k = 1; k < 8; ++k) m = std::min(m, d[k]);
+    return m;
+  }
+};
+
 cv::Rect SearchRegion(const cv::Rect& window, double margin_factor, int min_margin,
                       const cv::Size& size) {
   const int m = std::max(min_margin, static_cast<int>(std::lround(
@@ -102,6 +131,8 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
                                   const FeatureIntegral* features) {
   if (image.empty() || image.type() != CV_8UC3)
     throw std::invalid_argument("FitWindowToColourRegion: image must be non-empty CV_8UC3");
+  if (image.cols > 65535 || image.rows > 65535)  // the fill packs (x, y) in 16 bits each
+    throw std::invalid_argument("FitWindowToColourRegion: image wider or taller than 65535 px");
   if (window.width <= 0 || window.height <= 0 ||
       (window & cv::Rect(0, 0, image.cols, image.rows)) != window)
     throw std::invalid_argument("FitWindowToColourRegion: window must be non-empty and inside the image");
@@ -115,6 +146,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     // 2-3. Background colours and the seed.
     std::array<Bgr, 8> ring;
     const int ring_n = RingColours(image, s, ring);
+    const BackgroundColours background(ring, ring_n);
     int best2 = -1;
     cv::Point seed = window.tl();
     // At most ~8x8 candidates: a large window (HD) is sampled on a grid,
@@ -122,9 +154,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     const int stride = std::max(1, std::max(window.width, window.height) / 8);
     for (int y = window.y; y < window.y + window.height; y += stride) {
       for (int x = window.x; x < window.x + window.width; x += stride) {
-        const Bgr c = At(image, x, y);
-        int nearest2 = 1 << 30;
-        for (int k = 0; k < ring_n; ++k) nearest2 = std::min(nearest2, Distance2(c, ring[k]));
+        const int nearest2 = static_cast<int>(background.Nearest2(image.ptr<uint8_t>(y) + 3 * x));
         if (nearest2 > best2) {
           best2 = nearest2;
           seed = {x, y};
@@ -167,64 +197,85 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     bool grow = false;
     for (int pass = o.join_foreground ? 0 : 1; pass < 2; ++pass) {
       const bool hybrid = pass == 0;
-      // 4. Fixed-range fill from the seed (the seed itself always joins, even
-      // when the reference differs from it by more than the tolerance).
-      // in_region is all zero between calls: only the marked entries are
-      // cleared afterwards (a region is usually a small part of S).
-      const size_t area = static_cast<size_t>(s.area());
-      if (ws.in_region.size() < area) ws.in_region.resize(area, 0);
-      ws.stack.clear();
-      ws.marked.clear();
+      // 4. Fixed-range fill from the seed (the seed itself always joins,
+      // even when the reference differs from it by more than the
+      // tolerance), depth first: pop a pixel, then try its left, right, upper
+      // and lower neighbours in turn. Whether a pixel joins depends on its
+      // colour alone, so a rejected pixel is stamped and not tested again.
       const int sw = s.width, sh = s.height;
-      const auto local = [&](int x, int y) { return (y - s.y) * sw + (x - s.x); };
-      ws.in_region[local(seed.x, seed.y)] = 1;
-      ws.stack.push_back(local(seed.x, seed.y));
-      ws.marked.push_back(local(seed.x, seed.y));
+      const int pw = sw + 2;  // the stamp grid's row: S plus the frame
+      const size_t padded = static_cast<size_t>(pw) * (sh + 2);
+      if (ws.stamp.size() < padded) ws.stamp.resize(padded, 0);
+      if (ws.next_stamp > UINT32_MAX - 2) {  // after ~2e9 fills: start again
+        std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
+        ws.next_stamp = 1;
+      }
+      const uint32_t joined = ws.next_stamp, rejected = ws.next_stamp + 1;
+      ws.next_stamp += 2;
+      uint32_t* const stamp = ws.stamp.data();
+      for (int x = 0; x < pw; ++x) stamp[x] = stamp[(sh + 1) * pw + x] = rejected;
+      for (int y = 1; y <= sh; ++y) stamp[y * pw] = stamp[y * pw + sw + 1] = rejected;
+      if (ws.stack.size() < static_cast<size_t>(s.area())) ws.stack.resize(s.area());
+      uint32_t* const stack = ws.stack.data();  // each pixel is pushed once at most
+      int top = 0;
+      const uint8_t* const origin = image.ptr<uint8_t>(s.y) + 3 * s.x;
+      const size_t step = image.step[0];
+      const auto joins = [&](const uint8_t* p) {
+        const Bgr c{p[0], p[1], p[2]};
+        if (Distance2(c, ref) <= tolerance2) return true;
+        if (!hybrid) return false;
+        // Hybrid fill: anything unlike every background colour joins too
+        // (a sign's figure inside its face).
+        return background.Nearest2(p) > static_cast<float>(foreground2);
+      };
+      {
+        const int lx = seed.x - s.x, ly = seed.y - s.y;
+        stamp[(ly + 1) * pw + lx + 1] = joined;
+        stack[top++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
+      }
       // S's borders that are not the image's: reaching one means the region
       // may go on beyond S (an image border bounds the object as well as S
       // would). The fill stops there: the answer is a larger S or none.
-      const bool inner_left = s.x > 0, inner_top = s.y > 0;
-      const bool inner_right = s.x + sw < image.cols, inner_bottom = s.y + sh < image.rows;
+      const int stop_x0 = s.x > 0 ? 0 : -1, stop_y0 = s.y > 0 ? 0 : -1;
+      const int stop_x1 = s.x + sw < image.cols ? sw - 1 : -1;
+      const int stop_y1 = s.y + sh < image.rows ? sh - 1 : -1;
       int count = 0;
-      int bx0 = seed.x, by0 = seed.y, bx1 = seed.x, by1 = seed.y;
+      int bx0 = seed.x - s.x, by0 = seed.y - s.y, bx1 = bx0, by1 = by0;
       bool touches = false;
-      while (!ws.stack.empty()) {
-        const int i = ws.stack.back();
-        ws.stack.pop_back();
-        const int lx = i % sw, ly = i / sw;
+      while (top > 0) {
+        const uint32_t packed = stack[--top];
+        const int lx = static_cast<int>(packed & 0xffffu), ly = static_cast<int>(packed >> 16);
         ++count;
-        if ((lx == 0 && inner_left) || (ly == 0 && inner_top) || (lx == sw - 1 && inner_right) ||
-            (ly == sh - 1 && inner_bottom)) {
+        if (lx == stop_x0 || ly == stop_y0 || lx == stop_x1 || ly == stop_y1) {
           touches = true;
           break;
         }
-        const int x = lx + s.x, y = ly + s.y;
-        bx0 = std::min(bx0, x);
-        bx1 = std::max(bx1, x);
-        by0 = std::min(by0, y);
-        by1 = std::max(by1, y);
-        const auto visit = [&](int nx, int ny) {
-          const int j = ny * sw + nx;
-          if (ws.in_region[j]) return;
-          const Bgr c = At(image, nx + s.x, ny + s.y);
-          if (Distance2(c, ref) > tolerance2) {
-            if (!hybrid) return;
-            // Hybrid fill: anything unlike every background colour joins too
-            // (a sign's figure inside its face).
-            for (int k = 0; k < ring_n; ++k)
-              if (Distance2(c, ring[k]) <= foreground2) return;
+        bx0 = std::min(bx0, lx);
+        bx1 = std::max(bx1, lx);
+        by0 = std::min(by0, ly);
+        by1 = std::max(by1, ly);
+        const int j = (ly + 1) * pw + lx + 1;
+        const uint8_t* const p = origin + ly * step + 3 * lx;
+        // The frame is stamped, so a neighbour's pixel is read only inside S.
+        const auto visit = [&](int nj, ptrdiff_t offset, uint32_t npacked) {
+          if (stamp[nj] == joined || stamp[nj] == rejected) return;
+          if (!joins(p + offset)) {
+            stamp[nj] = rejected;
+            return;
           }
-          ws.in_region[j] = 1;
-          ws.stack.push_back(j);
-          ws.marked.push_back(j);
+          stamp[nj] = joined;
+          stack[top++] = npacked;
         };
-        if (lx > 0) visit(lx - 1, ly);
-        if (lx + 1 < sw) visit(lx + 1, ly);
-        if (ly > 0) visit(lx, ly - 1);
-        if (ly + 1 < sh) visit(lx, ly + 1);
+        visit(j - 1, -3, packed - 1);
+        visit(j + 1, 3, packed + 1);
+        visit(j - pw, -static_cast<ptrdiff_t>(step), packed - (1u << 16));
+        visit(j + pw, static_cast<ptrdiff_t>(step), packed + (1u << 16));
       }
+      bx0 += s.x;
+      bx1 += s.x;
+      by0 += s.y;
+      by1 += s.y;
       fit.region_px = count;
-      for (const int j : ws.marked) ws.in_region[j] = 0;
       if (touches && hybrid) continue;  // the plain fill next
       if (touches) {
         if (growth < o.max_growths) {

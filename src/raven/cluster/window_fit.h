@@ -130,9 +130,13 @@ struct WindowFit {
 };
 
 struct WindowFitWorkspace {
-  std::vector<uint8_t> in_region;  // S-sized flags, all zero between calls
-  std::vector<int> stack;          // fill stack (S-local indices)
-  std::vector<int> marked;         // the flags set by the current fill
+  // Per pixel of S with a one-pixel frame: the fill that last joined
+  // (stamp == join) or rejected (stamp == reject) it. A new fill takes new
+  // stamps, so nothing is cleared between fills; the frame is stamped
+  // rejected, so the fill needs no bounds tests.
+  std::vector<uint32_t> stamp;
+  uint32_t next_stamp = 1;
+  std::vector<uint32_t> stack;  // fill stack: S-local (x, y), y in the high half
 };
 
 // image: CV_8UC3 (the right image the windows are on); window: inside the
