@@ -192,16 +192,18 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
         }
       ref = {b / n, g / n, r / n};  // n >= 1: the seed itself
     }
-    // 4-6: the hybrid fill first (join_foreground), then the plain one.
+    // 4. Fixed-range fill from the seed (the seed itself always joins, even
+    // when the reference differs from it by more than the tolerance), depth
+    // first: pop a pixel, then try its left, right, upper and lower
+    // neighbours in turn. Whether a pixel joins depends on its colour alone,
+    // so a rejected pixel is stamped and not tested again.
     const int foreground2 = static_cast<int>(std::floor(o.foreground_contrast * o.foreground_contrast));
-    bool grow = false;
-    for (int pass = o.join_foreground ? 0 : 1; pass < 2; ++pass) {
-      const bool hybrid = pass == 0;
-      // 4. Fixed-range fill from the seed (the seed itself always joins,
-      // even when the reference differs from it by more than the
-      // tolerance), depth first: pop a pixel, then try its left, right, upper
-      // and lower neighbours in turn. Whether a pixel joins depends on its
-      // colour alone, so a rejected pixel is stamped and not tested again.
+    struct Region {
+      int count = 0;
+      cv::Rect box;
+      bool touches = false;  // reached a border of S that is not the image's
+    };
+    const auto fill = [&](bool hybrid) {
       const int sw = s.width, sh = s.height;
       const int pw = sw + 2;  // the stamp grid's row: S plus the frame
       const size_t padded = static_cast<size_t>(pw) * (sh + 2);
@@ -239,15 +241,14 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       const int stop_x0 = s.x > 0 ? 0 : -1, stop_y0 = s.y > 0 ? 0 : -1;
       const int stop_x1 = s.x + sw < image.cols ? sw - 1 : -1;
       const int stop_y1 = s.y + sh < image.rows ? sh - 1 : -1;
-      int count = 0;
+      Region region;
       int bx0 = seed.x - s.x, by0 = seed.y - s.y, bx1 = bx0, by1 = by0;
-      bool touches = false;
       while (top > 0) {
         const uint32_t packed = stack[--top];
         const int lx = static_cast<int>(packed & 0xffffu), ly = static_cast<int>(packed >> 16);
-        ++count;
+        ++region.count;
         if (lx == stop_x0 || ly == stop_y0 || lx == stop_x1 || ly == stop_y1) {
-          touches = true;
+          region.touches = true;
           break;
         }
         bx0 = std::min(bx0, lx);
@@ -271,51 +272,57 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
         visit(j - pw, -static_cast<ptrdiff_t>(step), packed - (1u << 16));
         visit(j + pw, static_cast<ptrdiff_t>(step), packed + (1u << 16));
       }
-      bx0 += s.x;
-      bx1 += s.x;
-      by0 += s.y;
-      by1 += s.y;
-      fit.region_px = count;
-      if (touches && hybrid) continue;  // the plain fill next
-      if (touches) {
-        if (growth < o.max_growths) {
-          grow = true;
-          break;
-        }
-        fit.status = WindowFitStatus::kUnbounded;
-        fit.rect = window;
-        return fit;
+      region.box = cv::Rect(bx0 + s.x, by0 + s.y, bx1 - bx0 + 1, by1 - by0 + 1);
+      return region;
+    };
+    // 6. The zoom's acceptance test on a fitted box (3.5), given the features.
+    const auto edge_supported = [&](const cv::Rect& box) {
+      if (!features) return true;
+      const EdgeDensities e = ComputeEdgeDensities(*features, box, o.edge_band_px,
+                                                   /*find_detached=*/false);
+      bool ok = e.collective >= o.min_edge_density;
+      for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
+      return ok;
+    };
+    // 4-6: the hybrid fill's region when it passes 5 and 6 (join_foreground),
+    // else the plain fill's. The plain fill runs first: the hybrid region
+    // contains the plain one (its test is the plain test or another), so when
+    // the plain fill reaches S's border the hybrid one does too, and is not
+    // run - the same answer as hybrid first, for less work.
+    const Region plain = fill(false);
+    fit.region_px = plain.count;
+    if (plain.touches) {
+      if (growth < o.max_growths) {
+        margin_factor *= o.growth_factor;
+        min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
+        continue;
       }
-      if (count < o.min_region_px && hybrid) continue;
-      if (count < o.min_region_px) {
-        fit.status = WindowFitStatus::kTooSmall;
-        fit.rect = window;
-        return fit;
-      }
-      const cv::Rect fitted(bx0, by0, bx1 - bx0 + 1, by1 - by0 + 1);
-      if (features) {
-        // 6. The zoom's acceptance test on the fitted box (3.5).
-        const EdgeDensities e = ComputeEdgeDensities(*features, fitted, o.edge_band_px,
-                                                     /*find_detached=*/false);
-        bool ok = e.collective >= o.min_edge_density;
-        for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
-        if (!ok && hybrid) continue;
-        if (!ok) {
-          fit.status = WindowFitStatus::kNoEdgeSupport;
-          fit.rect = window;
-          return fit;
-        }
-      }
-      fit.status = WindowFitStatus::kFitted;
-      fit.rect = fitted;
+      fit.status = WindowFitStatus::kUnbounded;
+      fit.rect = window;
       return fit;
     }
-    if (grow) {
-      margin_factor *= o.growth_factor;
-      min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
-      continue;
+    if (o.join_foreground) {
+      const Region hybrid = fill(true);
+      if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.box)) {
+        fit.region_px = hybrid.count;
+        fit.status = WindowFitStatus::kFitted;
+        fit.rect = hybrid.box;
+        return fit;
+      }
     }
-    return fit;  // not reached: the plain pass returns or grows
+    if (plain.count < o.min_region_px) {
+      fit.status = WindowFitStatus::kTooSmall;
+      fit.rect = window;
+      return fit;
+    }
+    if (!edge_supported(plain.box)) {
+      fit.status = WindowFitStatus::kNoEdgeSupport;
+      fit.rect = window;
+      return fit;
+    }
+    fit.status = WindowFitStatus::kFitted;
+    fit.rect = plain.box;
+    return fit;
   }
 }
 

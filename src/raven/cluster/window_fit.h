@@ -25,9 +25,11 @@
 //     object itself (a piece of a large target): with grow_on_low_contrast
 //     S is grown as in step 5 to tell which. At the largest S the window is
 //     left as the zoom made it.
-//  4. Region growing from the seed (4-connected, inside S), tried first as
-//     a hybrid fill (join_foreground: pixels unlike every background colour
-//     join too), then plain: a pixel joins
+//  4. Region growing from the seed (4-connected, inside S), as a hybrid
+//     fill (join_foreground: pixels unlike every background colour join
+//     too) whose region is kept when it passes steps 5 and 6, else plain
+//     (the plain fill is run first: when it reaches S's border, so does the
+//     hybrid one, which then need not run). In the plain fill a pixel joins
 //     when its colour is within tolerance of the reference colour (the mean
 //     of the seed's 3x3 neighbours within tolerance of the seed, so that
 //     sensor noise does not pick the reference and a small object's rim
