@@ -238,14 +238,13 @@ InterpolatedMinimum MinimiseInterpolatedError(const ColourBand& a, const ColourB
       const double vr = static_cast<double>(b.r[j]) - b.r[j + 1];
       const double wb = a.b[i] - b.b[j] + t * vb, wg = a.g[i] - b.g[j] + t * vg,
                    wr = a.r[i] - b.r[j] + t * vr;
-      const double n2 = wb * wb + wg * wg + wr * wr;
-      const double n = std::sqrt(n2);
+      const double n = std::sqrt(wb * wb + wg * wg + wr * wr);
       sum += n;
       if (n < 1e-12) continue;  // a kink of this term: no slope of its own
-      const double wv = wb * vb + wg * vg + wr * vr;
-      const double vv = vb * vb + vg * vg + vr * vr;
-      d1 += wv / n;
-      d2 += (vv - wv * wv / n2) / n;
+      const double inv = 1.0 / n;  // one division a sample: the loop's cost
+      const double slope = (wb * vb + wg * vg + wr * vr) * inv;
+      d1 += slope;
+      d2 += (vb * vb + vg * vg + vr * vr - slope * slope) * inv;
     }
   };
   double d1, d2, sum;
