@@ -41,18 +41,46 @@ void VerticalColourBand(const cv::Mat& image, const cv::Rect& strip, ColourBand&
 void HorizontalColourBand(const cv::Mat& image, const cv::Rect& window, ColourBand& band) {
   CheckImageAndRect(image, window, "HorizontalColourBand");
   band.resize(window.width);
-  thread_local std::vector<uint32_t> sums;
-  sums.assign(3 * static_cast<size_t>(window.width), 0u);
-  for (int row = window.y; row < window.y + window.height; ++row) {
-    const uint8_t* p = image.ptr<uint8_t>(row) + 3 * window.x;
-    for (int k = 0; k < 3 * window.width; ++k) sums[k] += p[k];
+  const int n = 3 * window.width;
+  // The column sums, exact: 16-bit partial sums over blocks of at most 257
+  // rows (257 * 255 < 2^16), four rows a pass - half the memory traffic of
+  // 32-bit sums, and the loops vectorise - then added into 32-bit totals
+  // when the window is taller than one block.
+  thread_local std::vector<uint16_t> part;
+  thread_local std::vector<uint32_t> total;
+  part.resize(n);
+  constexpr int kBlockRows = 257;
+  const bool one_block = window.height <= kBlockRows;
+  if (!one_block) total.assign(n, 0u);
+  uint16_t* const q = part.data();
+  for (int y0 = window.y; y0 < window.y + window.height; y0 += kBlockRows) {
+    const int y1 = std::min(window.y + window.height, y0 + kBlockRows);
+    std::fill(q, q + n, uint16_t{0});
+    int row = y0;
+    for (; row + 4 <= y1; row += 4) {
+      const uint8_t* p0 = image.ptr<uint8_t>(row) + 3 * window.x;
+      const uint8_t* p1 = image.ptr<uint8_t>(row + 1) + 3 * window.x;
+      const uint8_t* p2 = image.ptr<uint8_t>(row + 2) + 3 * window.x;
+      const uint8_t* p3 = image.ptr<uint8_t>(row + 3) + 3 * window.x;
+      for (int k = 0; k < n; ++k)
+        q[k] = static_cast<uint16_t>(q[k] + ((p0[k] + p1[k]) + (p2[k] + p3[k])));
+    }
+    for (; row < y1; ++row) {
+      const uint8_t* p = image.ptr<uint8_t>(row) + 3 * window.x;
+      for (int k = 0; k < n; ++k) q[k] = static_cast<uint16_t>(q[k] + p[k]);
+    }
+    if (!one_block)
+      for (int k = 0; k < n; ++k) total[k] += q[k];
   }
   const float scale = 1.0f / static_cast<float>(window.height);
-  for (int i = 0; i < window.width; ++i) {
-    band.b[i] = static_cast<float>(sums[3 * i + 0]) * scale;
-    band.g[i] = static_cast<float>(sums[3 * i + 1]) * scale;
-    band.r[i] = static_cast<float>(sums[3 * i + 2]) * scale;
-  }
+  const auto deinterleave = [&](const auto* sums) {
+    for (int i = 0; i < window.width; ++i) {
+      band.b[i] = static_cast<float>(sums[3 * i + 0]) * scale;
+      band.g[i] = static_cast<float>(sums[3 * i + 1]) * scale;
+      band.r[i] = static_cast<float>(sums[3 * i + 2]) * scale;
+    }
+  };
+  if (one_block) deinterleave(q); else deinterleave(total.data());
 }
 
 void HorizontalColourBandMapped(const cv::Mat& left, const cv::Rect& window,

@@ -34,6 +34,34 @@ ColourBand BandFromFunction(int n, double offset, double (*f)(double)) {
 
 double Smooth(double t) { return 128 + 60 * std::sin(0.21 * t) + 40 * std::cos(0.083 * t + 1); }
 
+// Column sums are exact past the 16-bit partial sums' 257-row blocks: an
+// all-white window of 601 rows averages to exactly 255, and random windows of
+// 258-603 rows to OpenCV's means.
+TEST(ColourBand, TallWindowsSumExactly) {
+  const cv::Mat white(601, 7, CV_8UC3, cv::Scalar(255, 255, 255));
+  ColourBand band;
+  HorizontalColourBand(white, cv::Rect(0, 0, 7, 601), band);
+  for (int i = 0; i < band.size(); ++i) {
+    EXPECT_EQ(band.b[i], 255.0f);
+    EXPECT_EQ(band.g[i], 255.0f);
+    EXPECT_EQ(band.r[i], 255.0f);
+  }
+  for (const int rows : {258, 514, 603}) {
+    const cv::Mat image = RandomImage(rows, 9, 5u + rows);
+    const cv::Rect rect(1, 0, 8, rows);
+    HorizontalColourBand(image, rect, band);
+    cv::Mat roi, means;
+    image(rect).convertTo(roi, CV_64FC3);
+    cv::reduce(roi, means, 0, cv::REDUCE_AVG, CV_64FC3);
+    for (int i = 0; i < rect.width; ++i) {
+      const cv::Vec3d m = means.at<cv::Vec3d>(0, i);
+      EXPECT_NEAR(band.b[i], m[0], 1e-4) << rows;
+      EXPECT_NEAR(band.g[i], m[1], 1e-4) << rows;
+      EXPECT_NEAR(band.r[i], m[2], 1e-4) << rows;
+    }
+  }
+}
+
 // Awkward sizes on purpose: 1 column, odd widths, a window touching the edge.
 TEST(ColourBand, BandsAreTheMeansOpenCvReduceGives) {
   for (auto [rows, cols] : {std::pair{1, 1}, std::pair{3, 7}, std::pair{121, 161}}) {
