@@ -208,21 +208,28 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       const int pw = sw + 2;  // the stamp grid's row: S plus the frame
       const size_t padded = static_cast<size_t>(pw) * (sh + 2);
       if (ws.stamp.size() < padded) ws.stamp.resize(padded, 0);
-      if (ws.next_stamp > UINT32_MAX - 2) {  // after ~2e9 fills: start again
+      if (ws.next_stamp > UINT32_MAX - 3) {  // after ~1.4e9 fills: start again
         std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
         ws.next_stamp = 1;
       }
-      const uint32_t joined = ws.next_stamp, rejected = ws.next_stamp + 1;
-      ws.next_stamp += 2;
+      // A pixel is joined (in the region), joinable (tested, joins, waiting
+      // on the stack) or rejected (tested, does not join: never tested again).
+      const uint32_t joined = ws.next_stamp, joinable = ws.next_stamp + 1,
+                     rejected = ws.next_stamp + 2;
+      ws.next_stamp += 3;
       uint32_t* const stamp = ws.stamp.data();
       for (int x = 0; x < pw; ++x) stamp[x] = stamp[(sh + 1) * pw + x] = rejected;
       for (int y = 1; y <= sh; ++y) stamp[y * pw] = stamp[y * pw + sw + 1] = rejected;
-      if (ws.stack.size() < static_cast<size_t>(s.area())) ws.stack.resize(s.area());
-      uint32_t* const stack = ws.stack.data();  // each pixel is pushed once at most
+      // At most one push per run of joinable pixels in the rows above and
+      // below each filled span: fewer than 2 (area + 1).
+      const size_t stack_size = 2 * static_cast<size_t>(s.area()) + 2;
+      if (ws.stack.size() < stack_size) ws.stack.resize(stack_size);
+      uint32_t* const stack = ws.stack.data();
       int top = 0;
       const uint8_t* const origin = image.ptr<uint8_t>(s.y) + 3 * s.x;
       const size_t step = image.step[0];
-      const auto joins = [&](const uint8_t* p) {
+      const auto joins = [&](int lx, int ly) {
+        const uint8_t* const p = origin + ly * step + 3 * lx;
         const Bgr c{p[0], p[1], p[2]};
         if (Distance2(c, ref) <= tolerance2) return true;
         if (!hybrid) return false;
@@ -230,9 +237,20 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
         // (a sign's figure inside its face).
         return background.Nearest2(p) > static_cast<float>(foreground2);
       };
+      // Whether S-local (lx, ly) joins, from its stamp or by testing it (and
+      // stamping the answer). The frame is stamped, so only pixels inside S
+      // are read.
+      const auto can_join = [&](int lx, int ly) {
+        uint32_t& st = stamp[(ly + 1) * pw + lx + 1];
+        if (st == joinable) return true;
+        if (st == joined || st == rejected) return false;
+        const bool j = joins(lx, ly);
+        st = j ? joinable : rejected;
+        return j;
+      };
       {
         const int lx = seed.x - s.x, ly = seed.y - s.y;
-        stamp[(ly + 1) * pw + lx + 1] = joined;
+        stamp[(ly + 1) * pw + lx + 1] = joinable;
         stack[top++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
       }
       // S's borders that are not the image's: reaching one means the region
@@ -243,34 +261,34 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       const int stop_y1 = s.y + sh < image.rows ? sh - 1 : -1;
       Region region;
       int bx0 = seed.x - s.x, by0 = seed.y - s.y, bx1 = bx0, by1 = by0;
+      // Span fill: a popped pixel's run along its row joins as one span, and
+      // the rows above and below are scanned along the span for new runs.
       while (top > 0) {
         const uint32_t packed = stack[--top];
-        const int lx = static_cast<int>(packed & 0xffffu), ly = static_cast<int>(packed >> 16);
-        ++region.count;
-        if (lx == stop_x0 || ly == stop_y0 || lx == stop_x1 || ly == stop_y1) {
+        const int x = static_cast<int>(packed & 0xffffu), y = static_cast<int>(packed >> 16);
+        uint32_t* const row = stamp + (y + 1) * pw + 1;
+        if (row[x] == joined) continue;  // filled by another span meanwhile
+        int xl = x, xr = x;
+        while (can_join(xl - 1, y)) --xl;
+        while (can_join(xr + 1, y)) ++xr;
+        for (int i = xl; i <= xr; ++i) row[i] = joined;
+        region.count += xr - xl + 1;
+        if (xl == stop_x0 || xr == stop_x1 || y == stop_y0 || y == stop_y1) {
           region.touches = true;
           break;
         }
-        bx0 = std::min(bx0, lx);
-        bx1 = std::max(bx1, lx);
-        by0 = std::min(by0, ly);
-        by1 = std::max(by1, ly);
-        const int j = (ly + 1) * pw + lx + 1;
-        const uint8_t* const p = origin + ly * step + 3 * lx;
-        // The frame is stamped, so a neighbour's pixel is read only inside S.
-        const auto visit = [&](int nj, ptrdiff_t offset, uint32_t npacked) {
-          if (stamp[nj] == joined || stamp[nj] == rejected) return;
-          if (!joins(p + offset)) {
-            stamp[nj] = rejected;
-            return;
+        bx0 = std::min(bx0, xl);
+        bx1 = std::max(bx1, xr);
+        by0 = std::min(by0, y);
+        by1 = std::max(by1, y);
+        for (const int ny : {y - 1, y + 1}) {
+          bool in_run = false;
+          for (int i = xl; i <= xr; ++i) {
+            const bool j = can_join(i, ny);
+            if (j && !in_run) stack[top++] = static_cast<uint32_t>(ny) << 16 | static_cast<uint32_t>(i);
+            in_run = j;
           }
-          stamp[nj] = joined;
-          stack[top++] = npacked;
-        };
-        visit(j - 1, -3, packed - 1);
-        visit(j + 1, 3, packed + 1);
-        visit(j - pw, -static_cast<ptrdiff_t>(step), packed - (1u << 16));
-        visit(j + pw, static_cast<ptrdiff_t>(step), packed + (1u << 16));
+        }
       }
       region.box = cv::Rect(bx0 + s.x, by0 + s.y, bx1 - bx0 + 1, by1 - by0 + 1);
       return region;
