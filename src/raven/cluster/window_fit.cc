@@ -193,10 +193,10 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       ref = {b / n, g / n, r / n};  // n >= 1: the seed itself
     }
     // 4. Fixed-range fill from the seed (the seed itself always joins, even
-    // when the reference differs from it by more than the tolerance), depth
-    // first: pop a pixel, then try its left, right, upper and lower
-    // neighbours in turn. Whether a pixel joins depends on its colour alone,
-    // so a rejected pixel is stamped and not tested again.
+    // when the reference differs from it by more than the tolerance): the
+    // 4-connected region, filled span by span (below). Whether a pixel joins
+    // depends on its colour alone, so each pixel is tested once and its
+    // answer stamped.
     const int foreground2 = static_cast<int>(std::floor(o.foreground_contrast * o.foreground_contrast));
     struct Region {
       int count = 0;

@@ -213,8 +213,9 @@ int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const in
   ws.entry_next.clear();
   ws.entry_kept.clear();
   ws.tested.clear();
-  int dropped = 0;
+  int dropped = 0, visit = 0;
   for (const int i : order) {
+    ++visit;  // the stamp of this visit in `tested` (an index may come twice)
     if (i < 0 || static_cast<size_t>(i) >= rects.size())
       throw std::invalid_argument("DropNearDuplicateWindows: order names no rect");
     const cv::Rect& r = rects[i];
@@ -229,8 +230,8 @@ int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const in
       for (int cx = c0; cx <= c1 && !duplicate; ++cx) {
         for (int e = ws.cell_head[cy * cols + cx]; e >= 0; e = ws.entry_next[e]) {
           const int k = ws.entry_kept[e];
-          if (ws.tested[k] == i) continue;  // met in an earlier cell
-          ws.tested[k] = i;
+          if (ws.tested[k] == visit) continue;  // met in an earlier cell
+          ws.tested[k] = visit;
           const cv::Rect& other = kept[k];
           const double inter = (r & other).area();
           if (inter > 0 && inter >= min_iou * (r.area() + other.area() - inter)) {
@@ -246,7 +247,7 @@ int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const in
     }
     const int k = static_cast<int>(kept.size());
     kept.push_back(r);
-    ws.tested.push_back(-1);
+    ws.tested.push_back(0);
     for (int cy = r0; cy <= r1; ++cy) {
       for (int cx = c0; cx <= c1; ++cx) {
         ws.entry_next.push_back(ws.cell_head[cy * cols + cx]);
