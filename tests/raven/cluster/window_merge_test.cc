@@ -263,6 +263,10 @@ TEST(DropNearDuplicateWindows, RejectsBadArguments) {
                std::invalid_argument);
   EXPECT_THROW(DropNearDuplicateWindows(rects, order, 0.5, cv::Size(12, 12), 8, ws, kept),
                std::invalid_argument);  // the second rect leaves the image
+  // A rect listed twice is a duplicate of itself the second time.
+  const std::vector<int> twice = {0, 1, 0};
+  EXPECT_EQ(DropNearDuplicateWindows(rects, twice, 0.5, cv::Size(20, 20), 8, ws, kept), 1);
+  EXPECT_THAT(kept, ::testing::ElementsAre(rects[0], rects[1]));
   const std::vector<int> bad_order = {2};
   EXPECT_THROW(DropNearDuplicateWindows(rects, bad_order, 0.5, cv::Size(20, 20), 8, ws, kept),
                std::invalid_argument);
