@@ -175,9 +175,11 @@ std::optional<Eigen::Vector2d> ViewAngleModel::PixelAt(double alpha, double beta
 }
 
 Triangulation ViewAngleModel::Triangulate(double alpha1, double alpha2, double beta1) const {
+  return TriangulateTangents(std::tan(alpha1), std::tan(alpha2), std::tan(beta1) / std::cos(alpha1));
+}
+
+Triangulation ViewAngleModel::TriangulateTangents(double t1, double t2, double tan_beta1_over_cos_alpha1) const {
   Triangulation result;
-  const double t1 = std::tan(alpha1);
-  const double t2 = std::tan(alpha2);
   const double denominator = t2 - t1;  // cot(a1) - cot(a2), times t1 t2
   // The left camera sees a point further right (perspective constraint):
   // t2 > t1 for every point in front of the rig. Equal tangents are parallel
@@ -193,7 +195,7 @@ Triangulation ViewAngleModel::Triangulate(double alpha1, double alpha2, double b
   const double s = rig_.baseline_m;
   const double z = s / denominator;                                // eq. 3-19, z
   const double x = s * t1 / denominator;                           // eq. 3-19, x
-  const double y = std::tan(beta1) * z / std::cos(alpha1);         // eq. 3-19, y = tan(b1) d_xz
+  const double y = tan_beta1_over_cos_alpha1 * z;                  // eq. 3-19, y = tan(b1) d_xz
   result.point_m = Eigen::Vector3d(x, y, z);
   return result;
 }
@@ -202,6 +204,19 @@ Triangulation ViewAngleModel::TriangulatePixel(double u_right, double v_right,
                                                double disparity_px) const {
   if (disparity_px == 0.0) return Triangulation{TriangulationStatus::kParallelRays, {}};
   if (disparity_px < 0.0) return Triangulation{TriangulationStatus::kBehindRig, {}};
+  if (!rig_.alpha_model && !rig_.beta_model && !rig_.alpha_poly && !rig_.beta_poly &&
+      SelectRangeBand(rig_.range_models, disparity_px) == nullptr) {
+    // The thesis's model without calibrated corrections: eq. 3-19 reads
+    // tan(alpha) and tan(beta) / cos(alpha), which eqs. 3-7 and 3-12 give
+    // without a trigonometric call (tan(atan(q)) = q, and eq. 3-12's cos(alpha)
+    // cancels): the same point to rounding, at a sixth of the cost (depth
+    // mapping triangulates six points a window).
+    const double n = rig_.image_width, m = rig_.image_height;
+    const double t1 = (2.0 * (u_right + 0.5) / n - 1.0) * tan_half_hfov_;                  // eq. 3-7
+    const double t2 = (2.0 * (u_right + disparity_px + 0.5) / n - 1.0) * tan_half_hfov_;
+    const double tan_beta_over_cos = (1.0 - 2.0 * (v_right + 0.5) / m) * tan_half_vfov_;  // eq. 3-12
+    return TriangulateTangents(t1, t2, tan_beta_over_cos);
+  }
   const double alpha1 = AlphaAt(u_right, v_right, disparity_px);
   const double beta1 = BetaAt(u_right, v_right, disparity_px);
   const double u_left = u_right + disparity_px;

@@ -104,6 +104,9 @@ class ViewAngleModel {
   // (t = tan alpha; multiply 3-19's numerators and denominators by t1 t2),
   // which has no singularity at alpha = 0 where cot() is infinite.
   Triangulation Triangulate(double alpha1, double alpha2, double beta1) const;
+  // Eq. 3-19 from tan(alpha1), tan(alpha2) and tan(beta1) / cos(alpha1).
+  Triangulation TriangulateTangents(double tan_alpha1, double tan_alpha2,
+                                    double tan_beta1_over_cos_alpha1) const;
 
   // Pixel form: right-image pixel (u, v) and disparity (left column u + d,
   // same row): alpha1 = AlphaAt(u, v, d), alpha2 = AlphaAt(u + d, v, d),

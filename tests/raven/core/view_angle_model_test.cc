@@ -150,6 +150,27 @@ TEST(ViewAngleModel, TangentFormEqualsPrintedEq319) {
   }
 }
 
+// The pixel form without calibrated corrections needs no trigonometric
+// call (eqs. 3-7 and 3-12 give eq. 3-19's tangents directly): the same
+// point as the angle form, over the whole image, near to far.
+TEST(ViewAngleModel, PixelFormWithoutCorrectionsEqualsTheAngleForm) {
+  const ViewAngleModel model(ThesisRig());
+  int checked = 0;
+  for (double u = -0.5; u < 160; u += 7.3) {
+    for (double v = -0.5; v < 120; v += 5.9) {
+      for (const double d : {0.3, 1.0, 4.7, 25.0}) {
+        const double a1 = model.AlphaAt(u, v, d), a2 = model.AlphaAt(u + d, v, d);
+        const Triangulation expected = model.Triangulate(a1, a2, model.BetaAt(u, v, d));
+        const Triangulation t = model.TriangulatePixel(u, v, d);
+        ASSERT_EQ(t.status, expected.status);
+        EXPECT_THAT(t.point_m, PointNearRelative(expected.point_m, 1e-12)) << u << " " << v << " " << d;
+        ++checked;
+      }
+    }
+  }
+  EXPECT_GT(checked, 1000);
+}
+
 TEST(ViewAngleModel, CentreColumnHasNoCotSingularity) {
   const ViewAngleModel model(ThesisRig());
   const Triangulation t = model.TriangulatePixel(79.5, 59.5, 2.0);  // alpha1 = 0 exactly
