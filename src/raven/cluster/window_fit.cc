@@ -141,6 +141,17 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
   double margin_factor = o.margin_factor;
   int min_margin = o.min_margin_px;
   const int tolerance2 = static_cast<int>(std::floor(o.tolerance * o.tolerance));
+  // Step 5's growth: S's margin times growth_factor.
+  const auto grow_search_region = [&] {
+    margin_factor *= o.growth_factor;
+    min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
+  };
+  // The window stays as the zoom made it, for this reason.
+  const auto unfitted = [&](WindowFitStatus status) {
+    fit.status = status;
+    fit.rect = window;
+    return fit;
+  };
   for (int growth = 0;; ++growth) {
     const cv::Rect s = SearchRegion(window, margin_factor, min_margin, image.size());
     // 2-3. Background colours and the seed.
@@ -166,13 +177,10 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       // Either nothing stands out, or S's border lies on the object itself
       // (a piece of a large target): a larger S tells which.
       if (o.grow_on_low_contrast && growth < o.max_growths) {
-        margin_factor *= o.growth_factor;
-        min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
+        grow_search_region();
         continue;
       }
-      fit.status = WindowFitStatus::kLowContrast;
-      fit.rect = window;
-      return fit;
+      return unfitted(WindowFitStatus::kLowContrast);
     }
     // The reference colour: the mean of the seed's 3x3 neighbours (inside S)
     // within tolerance of the seed - less noisy than the seed alone, and not
@@ -311,13 +319,10 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     fit.region_px = plain.count;
     if (plain.touches) {
       if (growth < o.max_growths) {
-        margin_factor *= o.growth_factor;
-        min_margin = static_cast<int>(std::ceil(min_margin * o.growth_factor));
+        grow_search_region();
         continue;
       }
-      fit.status = WindowFitStatus::kUnbounded;
-      fit.rect = window;
-      return fit;
+      return unfitted(WindowFitStatus::kUnbounded);
     }
     if (o.join_foreground) {
       const Region hybrid = fill(true);
@@ -329,14 +334,10 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       }
     }
     if (plain.count < o.min_region_px) {
-      fit.status = WindowFitStatus::kTooSmall;
-      fit.rect = window;
-      return fit;
+      return unfitted(WindowFitStatus::kTooSmall);
     }
     if (!edge_supported(plain.box)) {
-      fit.status = WindowFitStatus::kNoEdgeSupport;
-      fit.rect = window;
-      return fit;
+      return unfitted(WindowFitStatus::kNoEdgeSupport);
     }
     fit.status = WindowFitStatus::kFitted;
     fit.rect = plain.box;
