@@ -4,9 +4,15 @@
 // the way the thesis does (raven::eval, 4.4-4.5) and prints the summary.
 // Nothing here that `raven simulate`, `raven run` and `raven eval` do not
 // also do; it only chains them with the defaults and one output folder.
+// Like the thesis's rig (4.5), the demo's is calibrated before it drives:
+// the cross-hair set-up is rendered through the same cameras, `raven
+// calibrate crosshair` fits the view-angle models, and the drive is ranged
+// with the calibrated rig (--calibration none ranges with the nominal one).
 //
 // OUT holds only what the demo writes, and the demo replaces only that:
 //   OUT/raven-demo.json   marks the folder as the demo's (what was run, the summary)
+//   OUT/calibration/      the cross-hair calibration sequence (CONTRACT sequence folder)
+//   OUT/calibrated-rig.yml the rig with the fitted view-angle models (CONTRACT rig file)
 //   OUT/sequence/         the simulated sequence folder (CONTRACT)
 //   OUT/detections.jsonl  the pipeline's detections (CONTRACT "Detections")
 //   OUT/annotated.mp4     the right image with the object windows and ranges
@@ -19,6 +25,7 @@
 #include <fstream>
 #include <iostream>
 #include <memory>
+#include <optional>
 #include <stdexcept>
 #include <string>
 #include <vector>
@@ -26,6 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
+#include "raven/calibration/crosshair_calibration.h"
 #include "raven/eval/evaluate.h"
 #include "raven/eval/outputs.h"
 #include "raven/eval/plots.h"
@@ -51,6 +59,8 @@ constexpr const char* kSequence = "sequence";
 constexpr const char* kDetections = "detections.jsonl";
 constexpr const char* kVideo = "annotated.mp4";
 constexpr const char* kReport = "report";
+constexpr const char* kCalibration = "calibration";
+constexpr const char* kCalibratedRig = "calibrated-rig.yml";
 // The marker's "tool" value: what tells a previous demo folder from any
 // other folder.
 constexpr const char* kMarkerTool = "raven demo";
@@ -60,6 +70,7 @@ struct DemoFlags {
   std::string scenario = "raven";
   int frames = 0;  // 0: the scenario's
   uint64_t seed = 1;
+  std::string calibration = "crosshair";
   bool force = false, quiet = false;
 };
 
@@ -95,10 +106,24 @@ void PrepareOutFolder(const fs::path& out, bool force) {
     if (!fs::is_directory(out, ec))
       throw std::runtime_error(out.string() + ": cannot create folder" + (ec ? ": " + ec.message() : ""));
   }
-  for (const char* name : {kDetections, kVideo, kReport}) {
+  for (const char* name : {kDetections, kVideo, kReport, kCalibration, kCalibratedRig}) {
     fs::remove_all(out / name, ec);
     if (ec) throw std::runtime_error((out / name).string() + ": cannot remove the previous output: " + ec.message());
   }
+}
+
+// The calibration set-up of thesis 4.5 seen through the drive's cameras:
+// the same image size, rated and true view angles, lens distortion,
+// misalignment and sensor effects, the cross-hair targets in front of them,
+// and its own sensor noise (seed + 1), as a rig is calibrated before it
+// drives and not on the drive.
+sim::SimulationOptions CalibrationSetup(const sim::SimulationOptions& drive) {
+  sim::SimulationOptions o = drive;
+  o.scenario = "crosshair";
+  o.scene = sim::SceneKind::kCrosshair;
+  o.frames = 60;
+  o.seed = drive.seed + 1;
+  return o;
 }
 
 int RunDemo(const DemoFlags& f, bool frames_given) {
@@ -114,7 +139,9 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
 
   const fs::path out = fs::path(f.out).lexically_normal();
   const fs::path sequence = out / kSequence, detections = out / kDetections, video = out / kVideo,
-                 report_dir = out / kReport;
+                 report_dir = out / kReport, calibration_dir = out / kCalibration,
+                 calibrated_rig = out / kCalibratedRig;
+  const bool calibrate = f.calibration == "crosshair";
   PrepareOutFolder(out, f.force);
 
   nlohmann::json marker = {{"tool", kMarkerTool},
@@ -123,20 +150,20 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
                            {"width", sim_options.width},
                            {"height", sim_options.height},
                            {"frames", sim_options.frames},
-                           {"seed", sim_options.seed}};
+                           {"seed", sim_options.seed},
+                           {"calibration", f.calibration}};
   // Written first, so that a demo stopped half-way is still recognised as
   // one and can be replaced by the next.
   WriteFileAtomically(out / kMarker, marker.dump(2) + "\n");
 
   const bool tty = ::isatty(STDERR_FILENO) == 1;
+  const int stages = calibrate ? 5 : 4;
+  int stage_number = 0;
   auto stage = [&](const std::string& line) {
-    if (!f.quiet) std::cerr << "raven demo: " << line << "\n" << std::flush;
+    ++stage_number;
+    if (!f.quiet)
+      std::cerr << "raven demo: [" << stage_number << "/" << stages << "] " << line << "\n" << std::flush;
   };
-
-  // 1. The drive, with its ground truth.
-  stage("[1/4] simulate: scenario " + sim_options.scenario + ", " + std::to_string(sim_options.width) + "x" +
-        std::to_string(sim_options.height) + ", " + std::to_string(sim_options.frames) + " frames -> " +
-        sequence.string());
   sim::ProgressCallback sim_progress;
   if (!f.quiet && tty) {
     sim_progress = [](int done, int total) {
@@ -146,12 +173,46 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
     };
   }
   sim::SimulateOutputOptions sim_output;
-  sim_output.force = true;  // OUT/sequence is the demo's own (PrepareOutFolder checked OUT)
+  sim_output.force = true;  // OUT/sequence and OUT/calibration are the demo's own (PrepareOutFolder checked OUT)
+
+  // The rig is calibrated before it drives (thesis 4.5): the cross-hair
+  // targets through the same cameras, the view-angle models fitted to them
+  // (as 'raven calibrate crosshair', its default polynomial model).
+  std::optional<calibration::CrosshairCalibrationResult> calibrated;
+  double calibration_seconds = 0;
+  if (calibrate) {
+    const auto t_cal = Clock::now();
+    const sim::SimulationOptions setup = CalibrationSetup(sim_options);
+    stage("calibrate: the cross-hair set-up (4.5, " + std::to_string(setup.frames) +
+          " targets at 1.5-3 m) through the same cameras -> " + calibration_dir.string() + ", " +
+          calibrated_rig.string());
+    sim::Simulate(setup, calibration_dir.string(), sim_output, sim_progress);
+    const calibration::CrosshairSequence targets = calibration::ReadCrosshairSequence(calibration_dir.string());
+    if (targets.samples.size() < 2)
+      throw std::runtime_error(calibration_dir.string() + ": only " + std::to_string(targets.samples.size()) +
+                               " usable cross-hair targets, cannot calibrate (--calibration none ranges "
+                               "with the nominal rig)");
+    calibrated = calibration::CalibrateCrosshair(targets.rig, targets.samples, {});
+    WriteRigFile(calibrated_rig.string(), calibrated->rig);
+    calibration_seconds = SecondsSince(t_cal);
+    marker["calibration_errors"] = {
+        {"targets", calibrated->after.targets},
+        {"before", {{"x", calibrated->before.x}, {"y", calibrated->before.y}, {"z", calibrated->before.z}}},
+        {"after", {{"x", calibrated->after.x}, {"y", calibrated->after.y}, {"z", calibrated->after.z}}}};
+  }
+
+  // The drive, with its ground truth.
+  stage("simulate: scenario " + sim_options.scenario + ", " + std::to_string(sim_options.width) + "x" +
+        std::to_string(sim_options.height) + ", " + std::to_string(sim_options.frames) + " frames -> " +
+        sequence.string());
   const sim::SimulationResult simulated = sim::Simulate(sim_options, sequence.string(), sim_output, sim_progress);
 
-  // 2. The pipeline over the sequence, with the rig it records.
-  stage("[2/4] run: RavenVision pipeline (default options) -> " + detections.string() + ", " + video.string());
-  const Rig rig = ReadRigFile((sequence / "rig.yml").string());
+  // The pipeline over the sequence, with the calibrated rig (or the one the
+  // sequence records: the rated view angles, no correction).
+  stage("run: RavenVision pipeline (default options, " +
+        (calibrate ? "the calibrated rig " + calibrated_rig.string() : std::string("the nominal rig")) +
+        ") -> " + detections.string() + ", " + video.string());
+  const Rig rig = calibrate ? calibrated->rig : ReadRigFile((sequence / "rig.yml").string());
   SourceOptions source_options;
   source_options.expected_size = cv::Size(rig.image_width, rig.image_height);
   std::unique_ptr<StereoSource> source = OpenSequenceFolder(sequence.string(), source_options);
@@ -168,9 +229,9 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
   if (!run.end_reason.empty()) throw std::runtime_error(sequence.string() + ": source ended early: " + run.end_reason);
   if (run.frames_processed == 0) throw std::runtime_error(sequence.string() + ": no frame could be processed");
 
-  // 3. Scores against the truth (default tolerances, the thesis's).
+  // Scores against the truth (default tolerances, the thesis's).
   const fs::path truth_path = sequence / "truth.jsonl";
-  stage("[3/4] eval: against " + truth_path.string() + " -> " + (report_dir / "metrics.json").string());
+  stage("eval: against " + truth_path.string() + " -> " + (report_dir / "metrics.json").string());
   const std::vector<TruthFrame> truth = ReadTruthFile(truth_path.string());
   const std::vector<DetectionFrame> detected = ReadDetectionsFile(detections.string());
   std::vector<eval::PipelineReport> pipelines;
@@ -183,8 +244,8 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
     throw std::runtime_error(report_dir.string() + ": cannot create folder" + (ec ? ": " + ec.message() : ""));
   eval::WriteMetricsJson(report_dir / "metrics.json", pipelines, truth_path.string());
 
-  // 4. The plots and the page that shows them.
-  stage("[4/4] report: plots (gnuplot) and " + (report_dir / "report.html").string());
+  // The plots and the page that shows them.
+  stage("report: plots (gnuplot) and " + (report_dir / "report.html").string());
   std::string plot_note;
   eval::PlotResult plots;
   try {
@@ -207,7 +268,7 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
   marker["frames_skipped"] = run.frames_skipped;
   marker["detections"] = run.detections;
   marker["latency_ms"] = {{"median", run.latency_ms_median}, {"p95", run.latency_ms_p95}, {"max", run.latency_ms_max}};
-  marker["seconds"] = {{"simulate", simulated.total_seconds}, {"run", run_seconds}};
+  marker["seconds"] = {{"calibrate", calibration_seconds}, {"simulate", simulated.total_seconds}, {"run", run_seconds}};
   WriteFileAtomically(out / kMarker, marker.dump(2) + "\n");
 
   std::cout << eval::FormatTable(pipelines);
@@ -217,6 +278,12 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
       run.latency_ms_median, run.latency_ms_p95, static_cast<long long>(run.frames_processed),
       static_cast<long long>(run.detections), PathText(sequence).c_str(), PathText(detections).c_str(),
       PathText(video).c_str(), PathText(report_dir).c_str(), plots.files.size());
+  if (calibrated)
+    std::printf("rig calibrated on %d cross-hair targets (4.5): their x/y/z errors %.2f/%.2f/%.2f %% with the "
+                "nominal rig, %.2f/%.2f/%.2f %% calibrated; wrote %s\n",
+                calibrated->after.targets, 100 * calibrated->before.x, 100 * calibrated->before.y,
+                100 * calibrated->before.z, 100 * calibrated->after.x, 100 * calibrated->after.y,
+                100 * calibrated->after.z, PathText(calibrated_rig).c_str());
   std::fflush(stdout);
   return 0;
 }
@@ -228,16 +295,20 @@ Command AddDemoCommand(CLI::App& root) {
   Command c;
   CLI::App* app = root.add_subcommand(
       "demo",
-      "The whole job on built-in data, in one command: simulate a drive with exact ground truth\n"
-      "(as 'raven simulate --scenario raven': 160x120, poor optics, misalignment, noise; the rig\n"
-      "drives from ~60 m to ~3 m up to a parked SUV past five road signs), run the RavenVision\n"
-      "pipeline over it (as 'raven run', default options: contrast features -> histogram zooming ->\n"
+      "The whole job on built-in data, in one command: calibrate the rig the way the thesis does\n"
+      "(4.5: the cross-hair targets through the same cameras, as 'raven calibrate crosshair'),\n"
+      "simulate a drive with exact ground truth (as 'raven simulate --scenario raven': 160x120,\n"
+      "poor optics, misalignment, noise; the rig drives from ~60 m to ~3 m up to a parked SUV past\n"
+      "five road signs), run the RavenVision pipeline over it with the calibrated rig\n"
+      "(as 'raven run', default options: contrast features -> histogram zooming ->\n"
       "feature group correspondence -> depth mapping), score the detections against the truth the\n"
       "way the thesis does (as 'raven eval': confidence in detection 4.4, relative x/y/z/range/\n"
       "width/height errors 4.5), and print the summary table and the pipeline's latency.");
   c.app = app;
   app->footer(
       "Writes, in OUT:\n"
+      "  calibration/       the cross-hair calibration sequence (60 frames, its own sensor noise)\n"
+      "  calibrated-rig.yml the rig with the fitted view-angle models (alpha/beta, polynomial)\n"
       "  sequence/          the simulated sequence folder: rig.yml, left/, right/, truth.jsonl,\n"
       "                     scenario.json (CONTRACT 'Stereo sequence folder')\n"
       "  detections.jsonl   one JSON line per frame: boxes [x, y, w, h] in right-image pixels,\n"
@@ -263,9 +334,15 @@ Command AddDemoCommand(CLI::App& root) {
                      ->check(CLI::Range(1, 100000));
   app->add_option("--seed", flags->seed,
                   "Random seed of the simulation: placement jitter, textures, sensor noise (default 1)");
+  app->add_option("--calibration", flags->calibration,
+                  "How the drive is ranged: crosshair (default) calibrates the rig first (thesis 4.5)\n"
+                  "and ranges with calibrated-rig.yml; none ranges with the nominal rig the sequence\n"
+                  "records (rated view angles, no distortion correction: z errors several times larger)")
+      ->check(CLI::IsMember({"crosshair", "none"}));
   app->add_flag("--force", flags->force,
                 "Write into OUT even when it is not empty and not a previous demo folder (its sequence/,\n"
-                "detections.jsonl, annotated.mp4 and report/ are replaced; nothing else is touched)");
+                "calibration/, calibrated-rig.yml, detections.jsonl, annotated.mp4 and report/ are replaced;\n"
+                "nothing else is touched)");
   app->add_flag("--quiet", flags->quiet, "No progress lines on stderr");
 
   c.run = [flags, frames]() -> int { return RunDemo(*flags, frames->count() > 0); };

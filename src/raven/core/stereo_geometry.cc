@@ -34,6 +34,11 @@ Triangulation ViewAngleStereo::Triangulate(double u_right, double v_right,
   return model_.TriangulatePixel(u_right, v_right, disparity_px);
 }
 
+std::optional<Eigen::Vector3d> ViewAngleStereo::RightRay(double u_right, double v_right,
+                                                         double disparity_px) const {
+  return model_.RightRay(u_right, v_right, disparity_px);
+}
+
 std::optional<StereoProjection> ViewAngleStereo::Project(const Eigen::Vector3d& point_m) const {
   return model_.Project(point_m);
 }
@@ -101,6 +106,17 @@ Triangulation RectifiedStereo::Triangulate(double u_right, double v_right,
   const Eigen::Vector3d in_right = right_rect_from_right_.transpose() * in_right_rect;
   return Triangulation{TriangulationStatus::kOk,
                        Eigen::Vector3d(in_right.x(), -in_right.y(), in_right.z())};
+}
+
+std::optional<Eigen::Vector3d> RectifiedStereo::RightRay(double u_right, double v_right,
+                                                         double /*disparity_px*/) const {
+  // Triangulate's point at z = 1 in the rectified frame, taken back to the
+  // physical right camera and the thesis frame as Triangulate does.
+  const Eigen::Vector3d in_right =
+      right_rect_from_right_.transpose() *
+      Eigen::Vector3d((u_right - cx_right_) / focal_px_, (v_right - cy_) / focal_px_, 1.0);
+  if (!(in_right.z() > 0.0) || !in_right.allFinite()) return std::nullopt;
+  return Eigen::Vector3d(in_right.x(), -in_right.y(), in_right.z()) / in_right.z();
 }
 
 std::optional<StereoProjection> RectifiedStereo::Project(const Eigen::Vector3d& point_m) const {

@@ -25,6 +25,13 @@ class StereoGeometry {
 
   // A right-image pixel (u, v) whose left-image match is at column u + d.
   virtual Triangulation Triangulate(double u_right, double v_right, double disparity_px) const = 0;
+  // The right camera's ray through (u, v), in the thesis frame, scaled to
+  // z = 1: every point Triangulate(u, v, disparity_px) gives that succeeds is
+  // its z times this ray (the origin is the right camera's centre). The
+  // disparity only selects the model where the rig's depends on it (range
+  // bands). Empty when the ray does not point forward.
+  virtual std::optional<Eigen::Vector3d> RightRay(double u_right, double v_right,
+                                                  double disparity_px) const = 0;
 
   // Projects a thesis-frame point into both matched images; empty when it is
   // not in front of both cameras.
@@ -51,6 +58,8 @@ class ViewAngleStereo final : public StereoGeometry {
  public:
   explicit ViewAngleStereo(const Rig& rig);
   Triangulation Triangulate(double u_right, double v_right, double disparity_px) const override;
+  std::optional<Eigen::Vector3d> RightRay(double u_right, double v_right,
+                                          double disparity_px) const override;
   std::optional<StereoProjection> Project(const Eigen::Vector3d& point_m) const override;
   bool NeedsRectification() const override { return false; }
   void Rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::Mat& left_out,
@@ -76,6 +85,8 @@ class RectifiedStereo final : public StereoGeometry {
   // Throws std::invalid_argument when the rig has no calibration or fails Check().
   explicit RectifiedStereo(const Rig& rig, const RectifiedStereoOptions& options = {});
   Triangulation Triangulate(double u_right, double v_right, double disparity_px) const override;
+  std::optional<Eigen::Vector3d> RightRay(double u_right, double v_right,
+                                          double disparity_px) const override;
   std::optional<StereoProjection> Project(const Eigen::Vector3d& point_m) const override;
   bool NeedsRectification() const override { return true; }
   void Rectify(const cv::Mat& left_raw, const cv::Mat& right_raw, cv::Mat& left_out,

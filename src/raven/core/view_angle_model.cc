@@ -220,7 +220,12 @@ Triangulation ViewAngleModel::TriangulatePixel(double u_right, double v_right,
   const double alpha1 = AlphaAt(u_right, v_right, disparity_px);
   const double beta1 = BetaAt(u_right, v_right, disparity_px);
   const double u_left = u_right + disparity_px;
-  Triangulation t = Triangulate(alpha1, AlphaAt(u_left, v_right, disparity_px), beta1);
+  // Eq. 3-19's right-camera terms, which the row search below leaves as
+  // they are.
+  const double t1 = std::tan(alpha1);
+  const double tan_beta1_over_cos = std::tan(beta1) / std::cos(alpha1);
+  Triangulation t =
+      TriangulateTangents(t1, std::tan(AlphaAt(u_left, v_right, disparity_px)), tan_beta1_over_cos);
   if (!rig_.alpha_poly || !rig_.range_models.empty() || t.status != TriangulationStatus::kOk)
     return t;
   // A polynomial alpha depends on the row too, and the left camera sees an
@@ -229,23 +234,43 @@ Triangulation ViewAngleModel::TriangulatePixel(double u_right, double v_right,
   // the row where the point actually is in the left image. The coupling is
   // weak (a fraction of a pixel of row for a few thousandths of a degree of
   // alpha), so a few fixed-point steps converge far below pixel noise.
+  // The slope of beta along the left column is taken once, at the right
+  // image's row: over the fraction of a pixel the row moves, a smooth,
+  // monotonic polynomial (Rig::Check) changes it by parts in a thousand,
+  // which is all the steps lose in convergence.
   double v_left = v_right;
+  constexpr double kStep = 1e-3;
+  const double slope =
+      (BetaNoBand(u_left, v_left + kStep) - BetaNoBand(u_left, v_left - kStep)) / (2.0 * kStep);
+  if (!(std::abs(slope) > 0.0)) return t;
   for (int iteration = 0; iteration < 4; ++iteration) {
     const Eigen::Vector3d& p = t.point_m;
     const double beta2 = std::atan2(p.y(), std::hypot(p.x() + rig_.baseline_m, p.z()));
-    // One Newton step on the row: BetaNoBand(u_left, v) = beta2.
-    constexpr double kStep = 1e-3;
-    const double slope = (BetaNoBand(u_left, v_left + kStep) - BetaNoBand(u_left, v_left - kStep)) /
-                         (2.0 * kStep);
-    if (!(std::abs(slope) > 0.0)) break;
+    // One step on the row: BetaNoBand(u_left, v) = beta2.
     const double step = (BetaNoBand(u_left, v_left) - beta2) / slope;
     v_left -= step;
-    const Triangulation next = Triangulate(alpha1, AlphaNoBand(u_left, v_left), beta1);
+    const Triangulation next =
+        TriangulateTangents(t1, std::tan(AlphaNoBand(u_left, v_left)), tan_beta1_over_cos);
     if (next.status != TriangulationStatus::kOk) break;
     t = next;
-    if (std::abs(step) < 1e-9) break;
+    if (std::abs(step) < 1e-7) break;  // pixels: far below any disparity's noise
   }
   return t;
+}
+
+std::optional<Eigen::Vector3d> ViewAngleModel::RightRay(double u_right, double v_right,
+                                                        double disparity_px) const {
+  if (!rig_.alpha_model && !rig_.beta_model && !rig_.alpha_poly && !rig_.beta_poly &&
+      SelectRangeBand(rig_.range_models, disparity_px) == nullptr) {
+    // TriangulatePixel's tangents without corrections (eqs. 3-7, 3-12).
+    const double n = rig_.image_width, m = rig_.image_height;
+    return Eigen::Vector3d((2.0 * (u_right + 0.5) / n - 1.0) * tan_half_hfov_,
+                           (1.0 - 2.0 * (v_right + 0.5) / m) * tan_half_vfov_, 1.0);
+  }
+  const double alpha1 = AlphaAt(u_right, v_right, disparity_px);
+  if (!(std::abs(alpha1) < 0.5 * std::numbers::pi)) return std::nullopt;
+  const double beta1 = BetaAt(u_right, v_right, disparity_px);
+  return Eigen::Vector3d(std::tan(alpha1), std::tan(beta1) / std::cos(alpha1), 1.0);
 }
 
 std::optional<StereoProjection> ViewAngleModel::ProjectWithBand(const Eigen::Vector3d& point_m,

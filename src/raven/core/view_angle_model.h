@@ -116,6 +116,15 @@ class ViewAngleModel {
   // by Project() triangulates back exactly.
   Triangulation TriangulatePixel(double u_right, double v_right, double disparity_px) const;
 
+  // The right camera's ray through pixel (u, v) at that disparity (which
+  // selects a range band, when the rig has them): (tan(alpha1),
+  // tan(beta1) / cos(alpha1), 1), the direction every point
+  // TriangulatePixel(u, v, d) gives lies on, at its z (eq. 3-19: x = t1 z,
+  // y = tan(beta1) z / cos(alpha1)). Needs no left-image angle, so no row
+  // search: what depth mapping needs at a window's edges, which it puts at
+  // the centre's depth. Empty when alpha1 is not inside +-90 degrees.
+  std::optional<Eigen::Vector3d> RightRay(double u_right, double v_right, double disparity_px) const;
+
   // Inverse of TriangulatePixel: project a point (thesis frame) into both
   // images. Empty when the point is not in front of both cameras (z <= 0)
   // or a polynomial model cannot be inverted there. With range bands, the

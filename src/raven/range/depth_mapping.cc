@@ -47,32 +47,32 @@ MappedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
   // rectangle facing the rig (1.4), all at the centre's range.
   const double left_edge = window.x - 0.5, right_edge = window.x + window.width - 0.5;
   const double top_edge = window.y - 0.5, bottom_edge = window.y + window.height - 0.5;
-  const Triangulation l = geometry.Triangulate(left_edge, v_centre, disparity_px);
-  const Triangulation r = geometry.Triangulate(right_edge, v_centre, disparity_px);
-  const Triangulation t = geometry.Triangulate(u_centre, top_edge, disparity_px);
-  const Triangulation b = geometry.Triangulate(u_centre, bottom_edge, disparity_px);
   const auto& p = centre.point_m;
-  // Scale each edge point to the centre's depth: a pixel's ray is fixed, so
-  // at depth z its lateral offset scales as z / z_edge.
-  auto at_depth = [&](const Triangulation& e) -> Eigen::Vector3d {
-    return e.status == TriangulationStatus::kOk ? Eigen::Vector3d(e.point_m * (p.z() / e.point_m.z()))
-                                                : p;
+  // Each edge at the centre's depth: the edge pixel's ray scaled to it (a
+  // pixel's ray is fixed, so its point at any disparity is z times the ray;
+  // the ray alone needs no row search in the left image). An edge whose ray
+  // does not point forward stays at the centre.
+  auto at_depth = [&](double u, double v) -> Eigen::Vector3d {
+    const std::optional<Eigen::Vector3d> ray = geometry.RightRay(u, v, disparity_px);
+    return ray ? Eigen::Vector3d(*ray * p.z()) : p;
   };
-  result.width_m = std::abs(at_depth(r).x() - at_depth(l).x());
-  result.height_m = std::abs(at_depth(t).y() - at_depth(b).y());
+  const Eigen::Vector3d l = at_depth(left_edge, v_centre), r = at_depth(right_edge, v_centre);
+  const Eigen::Vector3d t = at_depth(u_centre, top_edge), b = at_depth(u_centre, bottom_edge);
+  result.width_m = std::abs(r.x() - l.x());
+  result.height_m = std::abs(t.y() - b.y());
 
   if (options.reject_road_surface && geometry.rig().camera_height_m) {
     const double ground_y = -*geometry.rig().camera_height_m;
-    const double top_y = at_depth(t).y();
+    const double top_y = t.y();
     if (top_y < ground_y + options.road_surface_max_height_m) {
       result.status = RangeStatus::kRoadSurface;
       return result;
     }
   }
   if (options.below_ground_px > 0 && geometry.rig().camera_height_m) {
-    const Triangulation raised =
-        geometry.Triangulate(u_centre, bottom_edge - options.below_ground_px, disparity_px);
-    if (raised.status == TriangulationStatus::kOk && at_depth(raised).y() < -*geometry.rig().camera_height_m) {
+    const std::optional<Eigen::Vector3d> raised =
+        geometry.RightRay(u_centre, bottom_edge - options.below_ground_px, disparity_px);
+    if (raised && raised->y() * p.z() < -*geometry.rig().camera_height_m) {
       result.status = RangeStatus::kOutsideWorld;
       return result;
     }

@@ -99,6 +99,24 @@ TEST(RectifiedStereo, ProjectThenTriangulateOverTheFieldOfView) {
   EXPECT_GT(checked, 300);
 }
 
+// A rectified pixel's triangulated points lie on its right ray, at their z.
+TEST(RectifiedStereo, TriangulatedPointsLieOnTheRightRay) {
+  const RectifiedStereo geometry(DistortedRig());
+  int checked = 0;
+  for (double u = 3; u < 160; u += 17)
+    for (double v = 2; v < 120; v += 13)
+      for (double d : {1.5, 6.0, 25.0}) {
+        const Triangulation t = geometry.Triangulate(u, v, d);
+        if (t.status != TriangulationStatus::kOk) continue;
+        const std::optional<Eigen::Vector3d> ray = geometry.RightRay(u, v, d);
+        ASSERT_TRUE(ray.has_value());
+        EXPECT_DOUBLE_EQ(ray->z(), 1.0);
+        EXPECT_THAT(Eigen::Vector3d(*ray * t.point_m.z()), PointNearRelative(t.point_m, 1e-12));
+        ++checked;
+      }
+  EXPECT_GT(checked, 200);
+}
+
 // Project() must give the coordinates the rectification maps put the point at.
 TEST(RectifiedStereo, ProjectionAgreesWithOpenCvUndistortRectify) {
   const Rig rig = DistortedRig();

@@ -265,6 +265,27 @@ TEST_P(GeneralRoundTrip, ProjectThenTriangulateRecoversThePoint) {
   EXPECT_GT(checked, 500);
 }
 
+// Every triangulated point of a pixel lies on that pixel's right ray, at
+// its z: what depth mapping relies on to put a window's edges at the
+// centre's depth without triangulating them.
+TEST_P(GeneralRoundTrip, TriangulatedPointsLieOnTheRightRay) {
+  const ViewAngleModel model(GetParam().rig);
+  int checked = 0;
+  for (double u = 0; u <= 159; u += 7.3)
+    for (double v = 0; v <= 119; v += 6.1)
+      for (double d : {0.4, 1.0, 3.7, 12.5, 30.0}) {
+        const Triangulation t = model.TriangulatePixel(u, v, d);
+        if (t.status != TriangulationStatus::kOk) continue;
+        const std::optional<Eigen::Vector3d> ray = model.RightRay(u, v, d);
+        ASSERT_TRUE(ray.has_value()) << u << " " << v << " " << d;
+        EXPECT_EQ(ray->z(), 1.0);
+        EXPECT_THAT(Eigen::Vector3d(*ray * t.point_m.z()), PointNearRelative(t.point_m, 1e-12))
+            << "u=" << u << " v=" << v << " d=" << d;
+        ++checked;
+      }
+  EXPECT_GT(checked, 1000);
+}
+
 INSTANTIATE_TEST_SUITE_P(Models, GeneralRoundTrip,
                          ::testing::Values(Case{"Ideal", ThesisRig()},
                                            Case{"CorrectiveModels", CorrectedRig()},
