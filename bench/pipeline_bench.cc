@@ -6,6 +6,11 @@
 // Budget (README, features_bench.cc): 0.25 ms per 160x120 frame and 3 ms per
 // 1280x720 frame for the whole pipeline.
 //
+// Rigs: each drive's nominal rig (the rated view angles, no corrections),
+// and for the `raven` drive also the rig `raven demo` ranges it with, the
+// cross-hair-calibrated one (thesis 4.5; polynomial alpha/beta models, whose
+// triangulation costs more than the rated angles' closed form).
+//
 // Inputs: the `raven` drive (160x120, 60 frames, the thesis's conditions)
 // and the `hd` drive (1280x720, 12 frames spread over the same approach:
 // an HD frame takes about a second to ray-cast, so few are rendered),
@@ -36,6 +41,7 @@
 #include <cmath>
 #include <cstdint>
 #include <cstdlib>
+#include <filesystem>
 #include <new>
 #include <string>
 #include <vector>
@@ -46,7 +52,10 @@
 #include <opencv2/core/utility.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include <unistd.h>
+
 #include "bench_drive.h"
+#include "raven/calibration/crosshair_calibration.h"
 #include "raven/pipeline/raven_pipeline.h"
 #include "raven/sim/scenario.h"
 #include "raven/sim/simulate.h"
@@ -147,6 +156,26 @@ const Drive& HdDrive() {
   return drive;
 }
 
+// The `raven` rig calibrated as `raven demo` calibrates it: the cross-hair
+// set-up through the same cameras (its own noise, seed 2), rendered into a
+// temporary folder that is removed again, and the polynomial models fitted.
+const raven::Rig& CalibratedRavenRig() {
+  static const raven::Rig rig = [] {
+    namespace fs = std::filesystem;
+    raven::sim::SimulationOptions o = raven::sim::ScenarioOptions("crosshair");
+    o.seed = 2;
+    const fs::path dir = fs::temp_directory_path() / ("raven_bench_crosshair_" + std::to_string(::getpid()));
+    raven::sim::SimulateOutputOptions output;
+    output.force = true;
+    raven::sim::Simulate(o, dir.string(), output, {});
+    const raven::calibration::CrosshairSequence targets = raven::calibration::ReadCrosshairSequence(dir.string());
+    std::error_code ec;
+    fs::remove_all(dir, ec);
+    return raven::calibration::CalibrateCrosshair(targets.rig, targets.samples, {}).rig;
+  }();
+  return rig;
+}
+
 int StereoBmDisparities(const raven::Rig& rig) {
   return raven::bench::StereoBmDisparities(rig, raven::RavenPipelineOptions{}.min_range_m);
 }
@@ -206,10 +235,10 @@ double WarmUp(raven::RavenPipeline& pipeline, const Drive& d, raven::PipelineFra
 
 // RavenPipeline::Process, frames cycled; median_ms is the median of the
 // per-call times of this run (the reported time is Google Benchmark's mean).
-void PipelineOnDrive(benchmark::State& state, const Drive& d) {
+void PipelineOnDrive(benchmark::State& state, const Drive& d, const raven::Rig& rig) {
   cv::setNumThreads(1);
   const StereoBmTiming& baseline = StereoBmOn(d);  // measured before the pipeline's timed loop
-  raven::RavenPipeline pipeline(d.rig);
+  raven::RavenPipeline pipeline(rig);
   raven::PipelineFrameResult result;
   const double detections_per_frame = WarmUp(pipeline, d, result);
 
@@ -235,9 +264,13 @@ void PipelineOnDrive(benchmark::State& state, const Drive& d) {
       benchmark::Counter(static_cast<double>(state.iterations()), benchmark::Counter::kIsRate);
 }
 
-void BM_Pipeline_Raven160x120(benchmark::State& state) { PipelineOnDrive(state, RavenDrive()); }
-void BM_Pipeline_Hd1280x720(benchmark::State& state) { PipelineOnDrive(state, HdDrive()); }
+void BM_Pipeline_Raven160x120(benchmark::State& state) { PipelineOnDrive(state, RavenDrive(), RavenDrive().rig); }
+void BM_Pipeline_Raven160x120Calibrated(benchmark::State& state) {
+  PipelineOnDrive(state, RavenDrive(), CalibratedRavenRig());
+}
+void BM_Pipeline_Hd1280x720(benchmark::State& state) { PipelineOnDrive(state, HdDrive(), HdDrive().rig); }
 BENCHMARK(BM_Pipeline_Raven160x120)->Unit(benchmark::kMicrosecond);
+BENCHMARK(BM_Pipeline_Raven160x120Calibrated)->Unit(benchmark::kMicrosecond);
 BENCHMARK(BM_Pipeline_Hd1280x720)->Unit(benchmark::kMillisecond);
 
 // The baseline on its own, timed by Google Benchmark on the same frames.
@@ -263,7 +296,7 @@ BENCHMARK(BM_PipelineBaseline_StereoBM_Hd1280x720)->Unit(benchmark::kMillisecond
 
 // Steady state allocates nothing: operator new calls inside Process() after
 // the warm-up pass, over two whole passes of the drive (every frame twice).
-void AllocationsOnDrive(benchmark::State& state, const Drive& d) {
+void AllocationsOnDrive(benchmark::State& state, const Drive& d, const raven::Rig* rig = nullptr) {
   cv::setNumThreads(1);
   {
     // The counter must see what it claims to see, cv::Mat buffers included.
@@ -277,7 +310,7 @@ void AllocationsOnDrive(benchmark::State& state, const Drive& d) {
       return;
     }
   }
-  raven::RavenPipeline pipeline(d.rig);
+  raven::RavenPipeline pipeline(rig != nullptr ? *rig : d.rig);
   raven::PipelineFrameResult result;
   // The warm-up pass is counted too: it is where the buffers grow, so a
   // non-zero figure there shows the counter sees the pipeline's allocations.
@@ -311,8 +344,14 @@ void AllocationsOnDrive(benchmark::State& state, const Drive& d) {
 }
 
 void BM_PipelineAllocations_Raven160x120(benchmark::State& state) { AllocationsOnDrive(state, RavenDrive()); }
+void BM_PipelineAllocations_Raven160x120Calibrated(benchmark::State& state) {
+  AllocationsOnDrive(state, RavenDrive(), &CalibratedRavenRig());
+}
 void BM_PipelineAllocations_Hd1280x720(benchmark::State& state) { AllocationsOnDrive(state, HdDrive()); }
 BENCHMARK(BM_PipelineAllocations_Raven160x120)->Unit(benchmark::kMicrosecond)->Iterations(2 * kRavenFrames);
+BENCHMARK(BM_PipelineAllocations_Raven160x120Calibrated)
+    ->Unit(benchmark::kMicrosecond)
+    ->Iterations(2 * kRavenFrames);
 BENCHMARK(BM_PipelineAllocations_Hd1280x720)->Unit(benchmark::kMillisecond)->Iterations(2 * kHdFrames);
 
 }  // namespace
