@@ -214,8 +214,8 @@ Command AddRunCommand(CLI::App& root) {
                   "World limit (A.4): windows ranged farther than this are dropped, metres (default 250)")
       ->check(CLI::Range(1.0, 100000.0));
   app->add_option("--min-disparity-px", flags->min_disparity_px,
-                  "World limit in the disparity: windows matched below this many pixels are too far to "
-                  "range and are dropped (default 1: at f s / 1 px, 74 m for the raven rig; 0: off)")
+                  "World limit in the disparity: windows matched at or below this many pixels are too far "
+                  "to range and are dropped (default 1: at f s / 1 px, 74 m for the raven rig; 0: off)")
       ->check(CLI::Range(0.0, 1000.0));
   app->add_option("--road-margin-m", flags->road_margin_m,
                   "Road-surface rejection (4.3.2): a window whose top edge is less than this above the "

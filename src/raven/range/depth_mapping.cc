@@ -78,7 +78,8 @@ MappedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
     }
   }
   if (p.z() < options.min_z_m || p.z() > options.max_z_m || std::abs(p.x()) > options.max_abs_x_m ||
-      p.y() > options.max_y_m || disparity_px < options.min_disparity_px) {
+      p.y() > options.max_y_m ||
+      (options.min_disparity_px > 0 && disparity_px <= options.min_disparity_px)) {
     result.status = RangeStatus::kOutsideWorld;
   }
   return result;

@@ -31,13 +31,19 @@ struct DepthMappingOptions {
   double max_z_m = 250.0;  // beyond this one pixel of disparity is most of the range
   double max_abs_x_m = 40.0;
   double max_y_m = 20.0;
-  // The far world limit in the disparity itself: below this, pixels, a
-  // window's range is not known (one pixel of disparity error is more than
-  // all of it), so the window is outside the world. At 1 px the limit is
-  // f s / 1 px: 74 m for the 160x120 raven rig, 550 m for the hd one.
+  // The far world limit in the disparity itself: at or below this, pixels,
+  // a window's range is not known (one pixel of disparity error is more
+  // than all of it), so the window is outside the world. At 1 px the limit
+  // is f s / 1 px: 74 m for the 160x120 raven rig, 550 m for the hd one.
   // Measured on the raven drives (seeds 1-3): phantoms per frame 3.01 ->
   // 1.27-1.67 for a limit of 70-80 m, the targets' confidence unchanged; 0:
-  // off.
+  // off. The limit itself is outside: a band matched exactly at a whole
+  // shift is pixel-locked (the interpolated error's minimum on its kink
+  // there, its true shift anywhere within half a pixel), and the far
+  // background beyond the limit (0.6-0.97 px) matched exactly at 1 px made
+  // a quarter of the phantoms left: 0.94 -> 0.72 per frame with the
+  // calibrated rig (0.98 -> 0.75 nominal), every target's confidence
+  // unchanged.
   double min_disparity_px = 1.0;
   // The world limit under the road (A.4's y limit, from beneath; needs the
   // rig's camera_height_m): nothing stands under the road, so a window

@@ -66,13 +66,16 @@ TEST(DepthMapping, NamedEdgeCases) {
   EXPECT_EQ(MapWindow(geometry, window, 500.0, {}).status, RangeStatus::kOutsideWorld);
 }
 
-// Below one pixel of disparity (74 m for this rig) a window is beyond the
-// world: its range is not known. Just above, it is kept; with the limit
-// off, a far window is ranged.
+// At or below one pixel of disparity (74 m for this rig) a window is beyond
+// the world: its range is not known (exactly 1 px is a pixel-locked match
+// of something anywhere within half a pixel of it). Just above, it is kept;
+// with the limit off, a far window is ranged.
 TEST(DepthMapping, SubPixelDisparityIsBeyondTheWorld) {
   const ViewAngleStereo geometry(ThesisRig());
   const cv::Rect2d window(70, 56, 9, 6);  // near the horizon: inside the other limits at 150 m
   EXPECT_EQ(MapWindow(geometry, window, 0.9, {}).status, RangeStatus::kOutsideWorld);
+  EXPECT_EQ(MapWindow(geometry, window, 1.0, {}).status, RangeStatus::kOutsideWorld);
+  EXPECT_TRUE(MapWindow(geometry, window, 1.001, {}).ok());
   EXPECT_TRUE(MapWindow(geometry, window, 1.1, {}).ok());
   DepthMappingOptions off;
   off.min_disparity_px = 0;
