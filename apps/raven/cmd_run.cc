@@ -52,6 +52,7 @@ struct RunFlags {
   double road_margin_m = RavenPipelineOptions{}.depth.road_surface_max_height_m;
   double below_ground_px = RavenPipelineOptions{}.depth.below_ground_px;
   double road_patch = RavenPipelineOptions{}.road_patch.fraction;
+  int depth_edge_px = RavenPipelineOptions{}.depth_edge.min_width_px;
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
   double max_error = 40.0;
   double max_uniqueness = 0.85;
@@ -231,6 +232,11 @@ Command AddRunCommand(CLI::App& root) {
                   "than its upper half by more than this fraction of a flat road's step is road surface; "
                   "needs camera_height_m in the rig (default 0.5, 0: off)")
       ->check(CLI::Range(0.0, 100.0));
+  app->add_option("--depth-edge-px", flags->depth_edge_px,
+                  "Depth-edge test: a window at least this wide whose left and right halves match at "
+                  "clearly different disparities lies across a depth edge and is reported as the half "
+                  "its match came from (default 6, 0: off)")
+      ->check(CLI::Range(0, 100000));
   app->add_option("--max-error", flags->max_error,
                   "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")
       ->check(CLI::Range(0.1, 442.0));
@@ -363,6 +369,7 @@ Command AddRunCommand(CLI::App& root) {
     if (f.road_margin_m > 0) options.depth.road_surface_max_height_m = f.road_margin_m;
     options.depth.below_ground_px = f.below_ground_px;
     options.road_patch.fraction = f.road_patch;
+    options.depth_edge.min_width_px = f.depth_edge_px;
     options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);
     options.correspondence.max_error = f.max_error;

@@ -3,6 +3,7 @@ raven_add_library(raven_match
   SRCS
     feature_group_correspondence.cc
     road_patch.cc
+    depth_edge.cc
   PUBLIC_LINK_LIBS
     raven_band opencv_core
 )

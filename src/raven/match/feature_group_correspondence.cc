@@ -1,6 +1,7 @@
 #include "raven/match/feature_group_correspondence.h"
 
 #include <algorithm>
+#include <cmath>
 #include <stdexcept>
 
 namespace raven {
@@ -98,6 +99,17 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
     result.status = CorrespondenceStatus::kAccepted;
   }
   return result;
+}
+
+WindowCorrespondence CorrespondNear(const cv::Mat& left, const cv::Mat& right, const cv::Rect& window,
+                                    double disparity_px, int search_px,
+                                    const CorrespondenceOptions& options,
+                                    CorrespondenceWorkspace& workspace,
+                                    const cv::Matx23d* left_from_aligned) {
+  CorrespondenceOptions o = options;
+  o.min_disparity_px = std::max(0, static_cast<int>(std::floor(disparity_px)) - search_px);
+  o.max_disparity_px = static_cast<int>(std::ceil(disparity_px)) + search_px;
+  return CorrespondWindow(left, right, window, o, workspace.balance, workspace, left_from_aligned);
 }
 
 void CorrespondWindows(const cv::Mat& left, const cv::Mat& right, std::span<const cv::Rect> windows,

@@ -98,4 +98,15 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
                                       CorrespondenceWorkspace& workspace,
                                       const cv::Matx23d* left_from_aligned = nullptr);
 
+// One window within +-search_px of a disparity already found for it or for
+// a window it is part of (the road-patch and depth-edge tests' halves):
+// CorrespondWindow with the disparity range narrowed to [floor(d) - search,
+// ceil(d) + search] (and to at least 0), with the colour balance of the
+// CorrespondWindows pass that filled `workspace`.
+WindowCorrespondence CorrespondNear(const cv::Mat& left, const cv::Mat& right, const cv::Rect& window,
+                                    double disparity_px, int search_px,
+                                    const CorrespondenceOptions& options,
+                                    CorrespondenceWorkspace& workspace,
+                                    const cv::Matx23d* left_from_aligned = nullptr);
+
 }  // namespace raven

@@ -22,15 +22,11 @@ bool IsRoadPatch(const cv::Mat& left, const cv::Mat& right, const cv::Rect& wind
   const int half = window.height / 2;
   const cv::Rect upper_rect(window.x, window.y, window.width, half);
   const cv::Rect lower_rect(window.x, window.y + window.height - half, window.width, half);
-  CorrespondenceOptions o = correspondence;
-  o.min_disparity_px = std::max(0, static_cast<int>(std::floor(disparity_px)) - options.search_px);
-  o.max_disparity_px = static_cast<int>(std::ceil(disparity_px)) + options.search_px;
-  const ColourBalance balance = workspace.balance;
-  const WindowCorrespondence upper =
-      CorrespondWindow(left, right, upper_rect, o, balance, workspace, left_from_aligned);
+  const WindowCorrespondence upper = CorrespondNear(left, right, upper_rect, disparity_px, options.search_px,
+                                                    correspondence, workspace, left_from_aligned);
   if (upper.status != CorrespondenceStatus::kAccepted) return false;
-  const WindowCorrespondence lower =
-      CorrespondWindow(left, right, lower_rect, o, balance, workspace, left_from_aligned);
+  const WindowCorrespondence lower = CorrespondNear(left, right, lower_rect, disparity_px, options.search_px,
+                                                    correspondence, workspace, left_from_aligned);
   if (lower.status != CorrespondenceStatus::kAccepted) return false;
   // The flat road's step between the halves' centres, `half` rows apart.
   const double road_step = baseline_m * half / *camera_height_m;

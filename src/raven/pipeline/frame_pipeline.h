@@ -32,6 +32,7 @@ struct PipelineCounts {
   int rejected_error = 0, rejected_ambiguous = 0, rejected_no_room = 0;
   int fused_away = 0;         // windows absorbed by range fusion
   int rejected_road = 0, rejected_world = 0, rejected_infinite = 0;
+  int depth_edge_splits = 0;  // windows across a depth edge reported as their matched half
   int detections = 0;
 };
 

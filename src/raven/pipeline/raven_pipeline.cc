@@ -26,6 +26,7 @@ std::string RavenPipelineOptions::Check() const {
   if (std::string e = correspondence.Check(); !e.empty()) return "correspondence." + e;
   if (!(min_range_m > 0)) return "min_range_m: must be > 0";
   if (std::string e = road_patch.Check(); !e.empty()) return "road_patch." + e;
+  if (std::string e = depth_edge.Check(); !e.empty()) return "depth_edge." + e;
   if (!(duplicate_iou >= 0 && duplicate_iou <= 1)) return "duplicate_iou: must be in [0, 1]";
   if (!(zoom_bin_fraction > 0 && zoom_bin_fraction <= 1)) return "zoom_bin_fraction: must be in (0, 1]";
   if (!fuse_for_width)
@@ -195,25 +196,43 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
   t.correspondence_ms = MsSince(stage);
 
   stage = Clock::now();
-  for (const RangedWindow& r : ranged_out_) {
-    const cv::Rect2d box(r.rect.x, r.rect.y, r.rect.width, r.rect.height);
-    const MappedWindow m = MapWindow(*geometry_, box, r.disparity_px, options_.depth);
+  // Depth mapping's verdict, counted when it drops the window.
+  const auto ranged = [&](const MappedWindow& m) {
     switch (m.status) {
-      case RangeStatus::kOk: break;
-      case RangeStatus::kRoadSurface: ++result.counts.rejected_road; continue;
-      case RangeStatus::kOutsideWorld: ++result.counts.rejected_world; continue;
+      case RangeStatus::kOk: return true;
+      case RangeStatus::kRoadSurface: ++result.counts.rejected_road; return false;
+      case RangeStatus::kOutsideWorld: ++result.counts.rejected_world; return false;
       case RangeStatus::kParallelRays:
-      case RangeStatus::kBehindRig: ++result.counts.rejected_infinite; continue;
+      case RangeStatus::kBehindRig: ++result.counts.rejected_infinite; return false;
     }
+    return false;
+  };
+  for (const RangedWindow& r : ranged_out_) {
+    cv::Rect2d box(r.rect.x, r.rect.y, r.rect.width, r.rect.height);
+    double disparity_px = r.disparity_px;
+    MappedWindow m = MapWindow(*geometry_, box, disparity_px, options_.depth);
+    if (!ranged(m)) continue;
     if (IsRoadPatch(*left_used_, *right_used_, r.rect, r.disparity_px, geometry_->rig().baseline_m,
                     geometry_->rig().camera_height_m, options_.road_patch, options_.correspondence,
                     correspondence_workspace_, left_map)) {
       ++result.counts.rejected_road;
       continue;
     }
+    // A window across a depth edge is the half its match came from, at that
+    // half's own disparity and range.
+    const DepthEdgeSplit split = SplitAtDepthEdge(*left_used_, *right_used_, r.rect, r.disparity_px,
+                                                  options_.depth_edge, options_.correspondence,
+                                                  correspondence_workspace_, left_map);
+    if (split.straddles) {
+      ++result.counts.depth_edge_splits;
+      box = cv::Rect2d(split.half.x, split.half.y, split.half.width, split.half.height);
+      disparity_px = split.disparity_px;
+      m = MapWindow(*geometry_, box, disparity_px, options_.depth);
+      if (!ranged(m)) continue;
+    }
     Detection d;
     d.bbox = BoxPx{box.x, box.y, box.width, box.height};
-    d.disparity_px = r.disparity_px;
+    d.disparity_px = disparity_px;
     d.position_m = {m.position_m.x(), m.position_m.y(), m.position_m.z()};
     d.size_m = {m.width_m, m.height_m};
     // Score: how well the bands matched and how unique the match was; the

@@ -25,6 +25,7 @@
 #include "raven/features/contrast_features.h"
 #include "raven/io/records.h"
 #include "raven/match/feature_group_correspondence.h"
+#include "raven/match/depth_edge.h"
 #include "raven/match/road_patch.h"
 #include "raven/pipeline/frame_pipeline.h"
 #include "raven/preprocess/registration.h"
@@ -114,6 +115,9 @@ struct RavenPipelineOptions {
   // camera_height_m) on every ranged window: patches of road are dropped
   // as road surface.
   RoadPatchOptions road_patch;
+  // The depth-edge test (match/depth_edge.h) on every ranged window: a
+  // window across a depth edge is reported as the half its match came from.
+  DepthEdgeOptions depth_edge;
   std::string Check() const;
 };
 

@@ -2,5 +2,6 @@ raven_add_test(raven_match_test
   SRCS
     feature_group_correspondence_test.cc
     road_patch_test.cc
+    depth_edge_test.cc
   LINK_LIBS raven_match opencv_imgproc
 )
