@@ -138,6 +138,7 @@ TEST(RavenPipeline, RegistrationRestoresAMisalignedRig) {
 struct SignFinding {
   int present = 0, found = 0;
   double median_width_error = 1;
+  int phantoms = 0;  // detections on no truth object, over the same frames
 };
 
 SignFinding FindSigns(const RavenPipelineOptions& po) {
@@ -155,6 +156,7 @@ SignFinding FindSigns(const RavenPipelineOptions& po) {
     pipeline.Process(frame.left, frame.right, result);
     if (f < 20 || f % 2) continue;  // registration settles; every other frame of the approach
     const std::vector<int> on = eval::AssignDetections(result.detections, frame.truth.objects, eval_options);
+    s.phantoms += static_cast<int>(std::count(on.begin(), on.end(), -1));
     for (const char* id : {"stop-1", "do-not-enter-1", "merge-left-1", "crosswalk-1"}) {
       const TruthObject* sign = FindById(frame.truth, id);
       if (!sign || sign->bbox.w < 4 || sign->bbox.x + sign->bbox.w >= 159) continue;
@@ -199,6 +201,21 @@ TEST(RavenPipeline, WindowFittingFindsTheSignsWithTheirSize) {
   EXPECT_GT(now.found, before.found);
   EXPECT_LT(now.median_width_error, 0.3);
   EXPECT_LT(now.median_width_error, before.median_width_error);
+}
+
+// The depth-edge test (match/depth_edge.h) reports a window across an
+// object's side as the half its match came from: fewer phantoms, the signs
+// found as often.
+TEST(RavenPipeline, DepthEdgeTestCutsPhantomsAndKeepsTheSigns) {
+  RavenPipelineOptions off;
+  off.depth_edge.min_width_px = 0;
+  const SignFinding before = FindSigns(off);
+  const SignFinding now = FindSigns(RavenPipelineOptions{});
+  std::printf("phantoms %d -> %d, signs found %d -> %d of %d\n", before.phantoms, now.phantoms, before.found,
+              now.found, now.present);
+  ASSERT_GT(before.phantoms, 5);
+  EXPECT_LT(now.phantoms, before.phantoms * 4 / 5);
+  EXPECT_GE(now.found, before.found - 1);
 }
 
 TEST(RavenPipeline, AutoPreprocessingIsOffForCalibratedRigs) {
