@@ -53,6 +53,7 @@ struct RunFlags {
   double below_ground_px = RavenPipelineOptions{}.depth.below_ground_px;
   double road_patch = RavenPipelineOptions{}.road_patch.fraction;
   int depth_edge_px = RavenPipelineOptions{}.depth_edge.min_width_px;
+  std::string left_right_check = "on";
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
   double max_error = 40.0;
   double max_uniqueness = 0.85;
@@ -237,6 +238,11 @@ Command AddRunCommand(CLI::App& root) {
                   "clearly different disparities lies across a depth edge and is reported as the half "
                   "its match came from (default 6, 0: off)")
       ->check(CLI::Range(0, 100000));
+  app->add_option("--left-right-check", flags->left_right_check,
+                  "Left-right check: a window whose match, matched back from the left image, shows "
+                  "something farther than the window was found (a background hidden from the left "
+                  "camera beside an object) is dropped: on (default) | off")
+      ->check(CLI::IsMember({"on", "off"}));
   app->add_option("--max-error", flags->max_error,
                   "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")
       ->check(CLI::Range(0.1, 442.0));
@@ -370,6 +376,7 @@ Command AddRunCommand(CLI::App& root) {
     options.depth.below_ground_px = f.below_ground_px;
     options.road_patch.fraction = f.road_patch;
     options.depth_edge.min_width_px = f.depth_edge_px;
+    options.left_right.enabled = f.left_right_check == "on";
     options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);
     options.correspondence.max_error = f.max_error;

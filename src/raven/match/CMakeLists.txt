@@ -4,6 +4,7 @@ raven_add_library(raven_match
     feature_group_correspondence.cc
     road_patch.cc
     depth_edge.cc
+    left_right_check.cc
   PUBLIC_LINK_LIBS
     raven_band opencv_core
 )

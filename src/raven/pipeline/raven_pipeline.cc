@@ -27,6 +27,7 @@ std::string RavenPipelineOptions::Check() const {
   if (!(min_range_m > 0)) return "min_range_m: must be > 0";
   if (std::string e = road_patch.Check(); !e.empty()) return "road_patch." + e;
   if (std::string e = depth_edge.Check(); !e.empty()) return "depth_edge." + e;
+  if (std::string e = left_right.Check(); !e.empty()) return "left_right." + e;
   if (!(duplicate_iou >= 0 && duplicate_iou <= 1)) return "duplicate_iou: must be in [0, 1]";
   if (!(zoom_bin_fraction > 0 && zoom_bin_fraction <= 1)) return "zoom_bin_fraction: must be in (0, 1]";
   if (!fuse_for_width)
@@ -229,6 +230,15 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       disparity_px = split.disparity_px;
       m = MapWindow(*geometry_, box, disparity_px, options_.depth);
       if (!ranged(m)) continue;
+    }
+    // Matched back from the left image, what the window's match shows must
+    // not lie farther than the window was found (an occluded background).
+    const cv::Rect reported(static_cast<int>(box.x), static_cast<int>(box.y), static_cast<int>(box.width),
+                            static_cast<int>(box.height));
+    if (!IsLeftRightConsistent(*left_used_, *right_used_, reported, disparity_px, options_.left_right,
+                               options_.correspondence, correspondence_workspace_, left_map)) {
+      ++result.counts.rejected_left_right;
+      continue;
     }
     Detection d;
     d.bbox = BoxPx{box.x, box.y, box.width, box.height};

@@ -26,6 +26,7 @@
 #include "raven/io/records.h"
 #include "raven/match/feature_group_correspondence.h"
 #include "raven/match/depth_edge.h"
+#include "raven/match/left_right_check.h"
 #include "raven/match/road_patch.h"
 #include "raven/pipeline/frame_pipeline.h"
 #include "raven/preprocess/registration.h"
@@ -118,6 +119,9 @@ struct RavenPipelineOptions {
   // The depth-edge test (match/depth_edge.h) on every ranged window: a
   // window across a depth edge is reported as the half its match came from.
   DepthEdgeOptions depth_edge;
+  // The left-right consistency check (match/left_right_check.h) on every
+  // ranged window (after the depth-edge test, on what it reports).
+  LeftRightCheckOptions left_right;
   std::string Check() const;
 };
 

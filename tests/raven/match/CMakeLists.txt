@@ -3,5 +3,6 @@ raven_add_test(raven_match_test
     feature_group_correspondence_test.cc
     road_patch_test.cc
     depth_edge_test.cc
+    left_right_check_test.cc
   LINK_LIBS raven_match opencv_imgproc
 )
