@@ -55,7 +55,7 @@
 #include <unistd.h>
 
 #include "bench_drive.h"
-#include "raven/calibration/crosshair_calibration.h"
+#include "raven/calibration/simulated_crosshair.h"
 #include "raven/pipeline/raven_pipeline.h"
 #include "raven/sim/scenario.h"
 #include "raven/sim/simulate.h"
@@ -156,22 +156,17 @@ const Drive& HdDrive() {
   return drive;
 }
 
-// The `raven` rig calibrated as `raven demo` calibrates it: the cross-hair
-// set-up through the same cameras (its own noise, seed 2), rendered into a
-// temporary folder that is removed again, and the polynomial models fitted.
+// The `raven` rig calibrated as `raven demo` calibrates it
+// (calibration/simulated_crosshair.h), in a temporary folder removed again.
 const raven::Rig& CalibratedRavenRig() {
   static const raven::Rig rig = [] {
     namespace fs = std::filesystem;
-    raven::sim::SimulationOptions o = raven::sim::ScenarioOptions("crosshair");
-    o.seed = 2;
     const fs::path dir = fs::temp_directory_path() / ("raven_bench_crosshair_" + std::to_string(::getpid()));
-    raven::sim::SimulateOutputOptions output;
-    output.force = true;
-    raven::sim::Simulate(o, dir.string(), output, {});
-    const raven::calibration::CrosshairSequence targets = raven::calibration::ReadCrosshairSequence(dir.string());
+    const raven::Rig calibrated =
+        raven::calibration::CalibrateSimulatedRig(raven::sim::ScenarioOptions("raven"), dir.string()).rig;
     std::error_code ec;
     fs::remove_all(dir, ec);
-    return raven::calibration::CalibrateCrosshair(targets.rig, targets.samples, {}).rig;
+    return calibrated;
   }();
   return rig;
 }

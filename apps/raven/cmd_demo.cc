@@ -33,7 +33,7 @@
 #include <nlohmann/json.hpp>
 
 #include "commands.h"
-#include "raven/calibration/crosshair_calibration.h"
+#include "raven/calibration/simulated_crosshair.h"
 #include "raven/eval/evaluate.h"
 #include "raven/eval/outputs.h"
 #include "raven/eval/plots.h"
@@ -112,20 +112,6 @@ void PrepareOutFolder(const fs::path& out, bool force) {
   }
 }
 
-// The calibration set-up of thesis 4.5 seen through the drive's cameras:
-// the same image size, rated and true view angles, lens distortion,
-// misalignment and sensor effects, the cross-hair targets in front of them,
-// and its own sensor noise (seed + 1), as a rig is calibrated before it
-// drives and not on the drive.
-sim::SimulationOptions CalibrationSetup(const sim::SimulationOptions& drive) {
-  sim::SimulationOptions o = drive;
-  o.scenario = "crosshair";
-  o.scene = sim::SceneKind::kCrosshair;
-  o.frames = 60;
-  o.seed = drive.seed + 1;
-  return o;
-}
-
 int RunDemo(const DemoFlags& f, bool frames_given) {
   sim::SimulationOptions sim_options = sim::ScenarioOptions(f.scenario);
   if (frames_given) sim_options.frames = f.frames;
@@ -173,7 +159,7 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
     };
   }
   sim::SimulateOutputOptions sim_output;
-  sim_output.force = true;  // OUT/sequence and OUT/calibration are the demo's own (PrepareOutFolder checked OUT)
+  sim_output.force = true;  // OUT/sequence is the demo's own (PrepareOutFolder checked OUT), as is OUT/calibration
 
   // The rig is calibrated before it drives (thesis 4.5): the cross-hair
   // targets through the same cameras, the view-angle models fitted to them
@@ -182,17 +168,15 @@ int RunDemo(const DemoFlags& f, bool frames_given) {
   double calibration_seconds = 0;
   if (calibrate) {
     const auto t_cal = Clock::now();
-    const sim::SimulationOptions setup = CalibrationSetup(sim_options);
-    stage("calibrate: the cross-hair set-up (4.5, " + std::to_string(setup.frames) +
+    stage("calibrate: the cross-hair set-up (4.5, " +
+          std::to_string(calibration::CrosshairSetupFor(sim_options).frames) +
           " targets at 1.5-3 m) through the same cameras -> " + calibration_dir.string() + ", " +
           calibrated_rig.string());
-    sim::Simulate(setup, calibration_dir.string(), sim_output, sim_progress);
-    const calibration::CrosshairSequence targets = calibration::ReadCrosshairSequence(calibration_dir.string());
-    if (targets.samples.size() < 2)
-      throw std::runtime_error(calibration_dir.string() + ": only " + std::to_string(targets.samples.size()) +
-                               " usable cross-hair targets, cannot calibrate (--calibration none ranges "
-                               "with the nominal rig)");
-    calibrated = calibration::CalibrateCrosshair(targets.rig, targets.samples, {});
+    try {
+      calibrated = calibration::CalibrateSimulatedRig(sim_options, calibration_dir.string(), {}, sim_progress);
+    } catch (const std::runtime_error& e) {
+      throw std::runtime_error(std::string(e.what()) + " (--calibration none ranges with the nominal rig)");
+    }
     WriteRigFile(calibrated_rig.string(), calibrated->rig);
     calibration_seconds = SecondsSince(t_cal);
     marker["calibration_errors"] = {

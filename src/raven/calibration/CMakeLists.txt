@@ -18,6 +18,7 @@ raven_add_library(raven_calibration
 raven_add_library(raven_calibration_sim
   SRCS
     synthetic_chessboard.cc
+    simulated_crosshair.cc
   PUBLIC_LINK_LIBS
     raven_calibration raven_sim raven_io
 )

@@ -246,7 +246,8 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
     d.position_m = {m.position_m.x(), m.position_m.y(), m.position_m.z()};
     d.size_m = {m.width_m, m.height_m};
     // Score: how well the bands matched and how unique the match was; the
-    // representative member's correspondence for fused windows.
+    // representative member's correspondence for fused windows, the whole
+    // window's for a half split off at a depth edge.
     const WindowCorrespondence& c = correspondences_[r.index];
     const double match_quality =
         std::clamp(1.0 - c.error / options_.correspondence.max_error, 0.0, 1.0);
