@@ -4,7 +4,8 @@
 #include "raven/match/depth_edge.h"
 
 #include <gtest/gtest.h>
-#include <opencv2/imgproc.hpp>
+
+#include "box_scene.h"
 
 namespace raven {
 namespace {
@@ -14,28 +15,10 @@ const cv::Rect kBox(60, 40, 24, 30);  // right-image pixels
 constexpr double kBoxDisparity = 9.0, kBackgroundDisparity = 3.0;
 const cv::Rect kGrey(110, 0, 50, kHeight);  // no texture: nothing to match
 
-struct Scene {
-  cv::Mat left, right;
-};
+using Scene = testing::BoxScene;
 
-// The left image sees each surface shifted right by its disparity.
 Scene MakeScene() {
-  Scene s;
-  s.right.create(kHeight, kWidth, CV_8UC3);
-  cv::RNG rng(11);
-  rng.fill(s.right, cv::RNG::UNIFORM, 20, 236);
-  cv::GaussianBlur(s.right, s.right, cv::Size(0, 0), 1.0);
-  s.right(kGrey).setTo(cv::Scalar(128, 128, 128));
-  cv::Mat map_x(kHeight, kWidth, CV_32F), map_y(kHeight, kWidth, CV_32F);
-  for (int y = 0; y < kHeight; ++y)
-    for (int x = 0; x < kWidth; ++x) {
-      const bool on_box = y >= kBox.y && y < kBox.y + kBox.height && x - kBoxDisparity >= kBox.x &&
-                          x - kBoxDisparity < kBox.x + kBox.width;
-      map_x.at<float>(y, x) = static_cast<float>(x - (on_box ? kBoxDisparity : kBackgroundDisparity));
-      map_y.at<float>(y, x) = static_cast<float>(y);
-    }
-  cv::remap(s.right, s.left, map_x, map_y, cv::INTER_LINEAR, cv::BORDER_REFLECT);
-  return s;
+  return testing::MakeBoxScene(kBox, kBoxDisparity, kBackgroundDisparity, kGrey, cv::Scalar(128, 128, 128), 11, kWidth, kHeight);
 }
 
 DepthEdgeSplit Split(const Scene& s, const cv::Rect& window, double disparity, const DepthEdgeOptions& options = {}) {
