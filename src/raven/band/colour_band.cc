@@ -247,8 +247,71 @@ struct InterpolatedMinimum {
   double error = 0;    // the mean colour distance there
 };
 
+// The first and second derivative of the summed distance at t, and the sum,
+// from the per-sample terms of MinimiseInterpolatedError (n samples padded
+// to a multiple of 4 with zero terms, which add nothing). Four lanes, sample
+// i into lane i % 4, combined as (l0 + l1) + (l2 + l3): the loop vectorises
+// (the terms do not change between the Newton steps; only t does).
+struct InterpolatedDerivatives {
+  double d1 = 0, d2 = 0, sum = 0;
+};
+InterpolatedDerivatives EvaluateInterpolated(const double* terms, int padded, double t) {
+  const double* ub = terms;
+  const double* ug = ub + padded;
+  const double* ur = ug + padded;
+  const double* vb = ur + padded;
+  const double* vg = vb + padded;
+  const double* vr = vg + padded;
+  const double* vv = vr + padded;
+  double d1[4] = {0, 0, 0, 0}, d2[4] = {0, 0, 0, 0}, sum[4] = {0, 0, 0, 0};
+  int i = 0;
+#if CV_SIMD128_64F
+  // Lanes 0-1 and 2-3 as two 2-lane vectors: the scalar loop's order
+  // exactly (IEEE add, mul, div and sqrt are exact per lane; no FMA).
+  const cv::v_float64x2 vt = cv::v_setall_f64(t), tiny = cv::v_setall_f64(1e-12),
+                        zero = cv::v_setzero_f64();
+  cv::v_float64x2 s1[2] = {zero, zero}, s2[2] = {zero, zero}, sn[2] = {zero, zero};
+  for (; i < padded; i += 4) {
+    for (int h = 0; h < 2; ++h) {
+      const int k = i + 2 * h;
+      const cv::v_float64x2 bv = cv::v_load(vb + k), gv = cv::v_load(vg + k), rv = cv::v_load(vr + k);
+      const cv::v_float64x2 wb = cv::v_load(ub + k) + vt * bv, wg = cv::v_load(ug + k) + vt * gv,
+                            wr = cv::v_load(ur + k) + vt * rv;
+      const cv::v_float64x2 n = cv::v_sqrt((wb * wb + wg * wg) + wr * wr);
+      sn[h] = sn[h] + n;
+      const cv::v_float64x2 inv = cv::v_select(n < tiny, zero, cv::v_setall_f64(1.0) / n);
+      const cv::v_float64x2 slope = ((wb * bv + wg * gv) + wr * rv) * inv;
+      s1[h] = s1[h] + slope;
+      s2[h] = s2[h] + (cv::v_load(vv + k) - slope * slope) * inv;
+    }
+  }
+  cv::v_store(d1, s1[0]);
+  cv::v_store(d1 + 2, s1[1]);
+  cv::v_store(d2, s2[0]);
+  cv::v_store(d2 + 2, s2[1]);
+  cv::v_store(sum, sn[0]);
+  cv::v_store(sum + 2, sn[1]);
+#endif
+  for (; i < padded; i += 4) {
+    for (int l = 0; l < 4; ++l) {
+      const int k = i + l;
+      const double wb = ub[k] + t * vb[k], wg = ug[k] + t * vg[k], wr = ur[k] + t * vr[k];
+      const double n = std::sqrt((wb * wb + wg * wg) + wr * wr);
+      sum[l] += n;
+      // A kink of this term (n == 0) has no slope of its own; a padding
+      // term is one.
+      const double inv = n < 1e-12 ? 0.0 : 1.0 / n;
+      const double slope = ((wb * vb[k] + wg * vg[k]) + wr * vr[k]) * inv;
+      d1[l] += slope;
+      d2[l] += (vv[k] - slope * slope) * inv;
+    }
+  }
+  return {(d1[0] + d1[1]) + (d1[2] + d1[3]), (d2[0] + d2[1]) + (d2[2] + d2[3]),
+          (sum[0] + sum[1]) + (sum[2] + sum[3])};
+}
+
 InterpolatedMinimum MinimiseInterpolatedError(const ColourBand& a, const ColourBand& b, int whole,
-                                              int min_overlap) {
+                                              int min_overlap, std::vector<double>& scratch) {
   InterpolatedMinimum m;
   // The overlap for t > 0 (sample i meets b between j and j + 1).
   const int begin = std::max(0, -whole);
@@ -256,28 +319,34 @@ InterpolatedMinimum MinimiseInterpolatedError(const ColourBand& a, const ColourB
   const int overlap = end - begin;
   if (overlap < min_overlap || overlap <= 0) return m;
   m.valid = true;
-  // First and second derivative of the summed distance at t, and the sum.
+  // Sample i's distance at t is |u + t v|, u = a_i - b_j, v = b_j - b_j+1:
+  // u, v and |v|^2 once, seven rows of `padded` doubles.
+  const int padded = (overlap + 3) / 4 * 4;
+  scratch.assign(7 * static_cast<size_t>(padded), 0.0);  // capacity kept: no allocation once warm
+  double* const terms = scratch.data();
+  for (int k = 0; k < overlap; ++k) {
+    const int i = begin + k, j = i + whole;
+    const double vb = static_cast<double>(b.b[j]) - b.b[j + 1];
+    const double vg = static_cast<double>(b.g[j]) - b.g[j + 1];
+    const double vr = static_cast<double>(b.r[j]) - b.r[j + 1];
+    terms[k] = static_cast<double>(a.b[i]) - b.b[j];
+    terms[padded + k] = static_cast<double>(a.g[i]) - b.g[j];
+    terms[2 * padded + k] = static_cast<double>(a.r[i]) - b.r[j];
+    terms[3 * padded + k] = vb;
+    terms[4 * padded + k] = vg;
+    terms[5 * padded + k] = vr;
+    terms[6 * padded + k] = vb * vb + vg * vg + vr * vr;
+  }
   const auto derivatives = [&](double t, double& d1, double& d2, double& sum) {
-    d1 = d2 = sum = 0;
-    for (int i = begin; i < end; ++i) {
-      const int j = i + whole;
-      const double vb = static_cast<double>(b.b[j]) - b.b[j + 1];
-      const double vg = static_cast<double>(b.g[j]) - b.g[j + 1];
-      const double vr = static_cast<double>(b.r[j]) - b.r[j + 1];
-      const double wb = a.b[i] - b.b[j] + t * vb, wg = a.g[i] - b.g[j] + t * vg,
-                   wr = a.r[i] - b.r[j] + t * vr;
-      const double n = std::sqrt(wb * wb + wg * wg + wr * wr);
-      sum += n;
-      if (n < 1e-12) continue;  // a kink of this term: no slope of its own
-      const double inv = 1.0 / n;  // one division a sample: the loop's cost
-      const double slope = (wb * vb + wg * vg + wr * vr) * inv;
-      d1 += slope;
-      d2 += (vb * vb + vg * vg + vr * vr - slope * slope) * inv;
-    }
+    const InterpolatedDerivatives d = EvaluateInterpolated(terms, padded, t);
+    d1 = d.d1;
+    d2 = d.d2;
+    sum = d.sum;
   };
   double d1, d2, sum;
   double lo = 0, hi = 1;
   derivatives(lo, d1, d2, sum);
+  const double d1_at_lo = d1;
   if (d1 >= 0) {
     m.t = 0;
     m.error = sum / overlap;
@@ -289,12 +358,16 @@ InterpolatedMinimum MinimiseInterpolatedError(const ColourBand& a, const ColourB
     m.error = sum / overlap;
     return m;
   }
-  // d1 < 0 at lo, > 0 at hi: Newton steps from the middle, a bisection
-  // instead whenever a step would leave the bracket or would not halve it
-  // (near a term's kink Newton alone oscillates).
-  double t = 0.5, step = hi - lo, last_step = step;
+  // d1 < 0 at lo, > 0 at hi: Newton steps from where the secant of the
+  // slope crosses zero, a bisection instead whenever a step would leave the
+  // bracket or would not halve it (near a term's kink Newton alone
+  // oscillates). 6.1 evaluations a search on the `raven` drive (seed 1;
+  // 7.3 from the middle with a last evaluation at the end).
+  double t = d1_at_lo / (d1_at_lo - d1), step = hi - lo, last_step = step;
+  double t_evaluated = t;
   for (int iteration = 0; iteration < 64; ++iteration) {
     derivatives(t, d1, d2, sum);
+    t_evaluated = t;
     if (d1 < 0) lo = t; else hi = t;
     const double newton = d2 > 0 ? t - d1 / d2 : -1.0;
     if (newton > lo && newton < hi && std::abs(2 * d1) <= std::abs(last_step * d2)) {
@@ -308,7 +381,9 @@ InterpolatedMinimum MinimiseInterpolatedError(const ColourBand& a, const ColourB
     }
     if (std::abs(step) < 1e-7) break;
   }
-  derivatives(t, d1, d2, sum);
+  // The sum at the last step's end to first order (the step is under
+  // 1e-7: the second-order term is below 1e-13), not another evaluation.
+  sum += d1 * (t - t_evaluated);
   m.t = t;
   m.error = sum / overlap;
   return m;
@@ -356,7 +431,8 @@ ColourCrossResult ColourCrossOptimize(const ColourBand& a, const ColourBand& b,
       // and its lower neighbour; on that interval the error is convex (see
       // InterpolatedMinimum), so its minimum is found exactly.
       const int lo0 = em < ep ? -1 : 0;
-      const InterpolatedMinimum m = MinimiseInterpolatedError(a, b, result.shift + lo0, options.min_overlap);
+      const InterpolatedMinimum m = MinimiseInterpolatedError(a, b, result.shift + lo0, options.min_overlap,
+                                                                  workspace.subpixel_terms);
       delta = m.valid && !(m.error > e0) ? lo0 + m.t : 0.0;  // else the whole-sample minimum is best
     }
     result.shift_subpx = result.shift + std::clamp(delta, -0.5, 0.5);

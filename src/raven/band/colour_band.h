@@ -102,6 +102,9 @@ struct ColourCrossResult {
 struct ColourCrossWorkspace {
   std::vector<double> errors;  // error per shift, index shift - min_shift
   std::vector<int> overlaps;
+  // The interpolated subpixel search's per-sample terms (colour_band.cc,
+  // MinimiseInterpolatedError), computed once per search.
+  std::vector<double> subpixel_terms;
 };
 
 // Colour cross optimisation of band a against band b (Figure 3.7).
