@@ -7,6 +7,8 @@
 #include <cmath>
 #include <stdexcept>
 
+#include <opencv2/core/hal/intrin.hpp>
+
 namespace raven {
 namespace {
 
@@ -69,9 +71,22 @@ struct BackgroundColours {
       r[k] = static_cast<float>(c.r);
     }
   }
-  // The squared distance (eq. 3-1 before the root) to the nearest.
+  // The squared distance (eq. 3-1 before the root) to the nearest: both
+  // halves of the eight lanes at once where the build has 4-lane vectors
+  // (the same float operations per lane as the scalar loop, so the same
+  // result).
   float Nearest2(const uint8_t* p) const {
     const float cb = p[0], cg = p[1], cr = p[2];
+#if CV_SIMD128
+    const cv::v_float32x4 vb = cv::v_setall_f32(cb), vg = cv::v_setall_f32(cg),
+                          vr = cv::v_setall_f32(cr);
+    const auto half = [&](int k) {
+      const cv::v_float32x4 db = vb - cv::v_load(b + k), dg = vg - cv::v_load(g + k),
+                            dr = vr - cv::v_load(r + k);
+      return (db * db + dg * dg) + dr * dr;
+    };
+    return cv::v_reduce_min(cv::v_min(half(0), half(4)));
+#else
     float d[8];
     for (int k = 0; k < 8; ++k) {
       const float db = cb - b[k], dg = cg - g[k], dr = cr - r[k];
@@ -80,6 +95,7 @@ struct BackgroundColours {
     float m = d[0];
     for (int k = 1; k < 8; ++k) m = std::min(m, d[k]);
     return m;
+#endif
   }
 };
 
@@ -211,7 +227,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       cv::Rect box;
       bool touches = false;  // reached a border of S that is not the image's
     };
-    const auto fill = [&](bool hybrid) {
+    const auto fill = [&]<bool kHybrid>() {
       const int sw = s.width, sh = s.height;
       const int pw = sw + 2;  // the stamp grid's row: S plus the frame
       const size_t padded = static_cast<size_t>(pw) * (sh + 2);
@@ -240,7 +256,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
         const uint8_t* const p = origin + ly * step + 3 * lx;
         const Bgr c{p[0], p[1], p[2]};
         if (Distance2(c, ref) <= tolerance2) return true;
-        if (!hybrid) return false;
+        if constexpr (!kHybrid) return false;
         // Hybrid fill: anything unlike every background colour joins too
         // (a sign's figure inside its face).
         return background.Nearest2(p) > static_cast<float>(foreground2);
@@ -250,8 +266,9 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       // are read.
       const auto can_join = [&](int lx, int ly) {
         uint32_t& st = stamp[(ly + 1) * pw + lx + 1];
-        if (st == joinable) return true;
-        if (st == joined || st == rejected) return false;
+        // One test for "stamped by this fill": joined, joinable and rejected
+        // are consecutive.
+        if (const uint32_t state = st - joined; state < 3) return state == 1;
         const bool j = joins(lx, ly);
         st = j ? joinable : rejected;
         return j;
@@ -315,7 +332,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     // contains the plain one (its test is the plain test or another), so when
     // the plain fill reaches S's border the hybrid one does too, and is not
     // run - the same answer as hybrid first, for less work.
-    const Region plain = fill(false);
+    const Region plain = fill.template operator()<false>();
     fit.region_px = plain.count;
     if (plain.touches) {
       if (growth < o.max_growths) {
@@ -325,7 +342,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       return unfitted(WindowFitStatus::kUnbounded);
     }
     if (o.join_foreground) {
-      const Region hybrid = fill(true);
+      const Region hybrid = fill.template operator()<true>();
       if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.box)) {
         fit.region_px = hybrid.count;
         fit.status = WindowFitStatus::kFitted;
