@@ -224,38 +224,62 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     const int foreground2 = static_cast<int>(std::floor(o.foreground_contrast * o.foreground_contrast));
     struct Region {
       int count = 0;
-      cv::Rect box;
+      int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // bounding box, S-local, inclusive
       bool touches = false;  // reached a border of S that is not the image's
+      cv::Rect Box(const cv::Rect& search) const {
+        return cv::Rect(x0 + search.x, y0 + search.y, x1 - x0 + 1, y1 - y0 + 1);
+      }
     };
-    const auto fill = [&]<bool kHybrid>() {
-      const int sw = s.width, sh = s.height;
-      const int pw = sw + 2;  // the stamp grid's row: S plus the frame
+    const int sw = s.width, sh = s.height;
+    const int pw = sw + 2;  // the stamp grid's row: S plus the frame
+    {
       const size_t padded = static_cast<size_t>(pw) * (sh + 2);
       if (ws.stamp.size() < padded) ws.stamp.resize(padded, 0);
-      if (ws.next_stamp > UINT32_MAX - 3) {  // after ~1.4e9 fills: start again
-        std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
-        ws.next_stamp = 1;
-      }
+      // At most one push per run of joinable pixels in the rows above and
+      // below each filled span, and one per extension seed (below): fewer
+      // than 3 (area + 1).
+      const size_t stack_size = 3 * static_cast<size_t>(s.area()) + 3;
+      if (ws.stack.size() < stack_size) ws.stack.resize(stack_size);
+      if (ws.rejected.size() < static_cast<size_t>(s.area())) ws.rejected.resize(s.area());
+    }
+    if (ws.next_stamp > UINT32_MAX - 6) {  // after ~7e8 fits: start again
+      std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
+      ws.next_stamp = 1;
+    }
+    uint32_t* const stamp = ws.stamp.data();
+    uint32_t* const stack = ws.stack.data();
+    const uint8_t* const origin = image.ptr<uint8_t>(s.y) + 3 * s.x;
+    const size_t step = image.step[0];
+    // S's borders that are not the image's: reaching one means the region
+    // may go on beyond S (an image border bounds the object as well as S
+    // would). The fill stops there: the answer is a larger S or none.
+    const int stop_x0 = s.x > 0 ? 0 : -1, stop_y0 = s.y > 0 ? 0 : -1;
+    const int stop_x1 = s.x + sw < image.cols ? sw - 1 : -1;
+    const int stop_y1 = s.y + sh < image.rows ? sh - 1 : -1;
+    // The plain fill's stamps, which the hybrid extension reads.
+    const uint32_t plain_joined = ws.next_stamp, plain_rejected = ws.next_stamp + 2;
+    int rejected_count = 0;  // the plain fill's rejected pixels, in ws.rejected
+    // One span fill. kHybrid false: the plain fill from the seed. kHybrid
+    // true: the hybrid region, grown from the plain one (which it contains:
+    // its test is the plain test or another). Every pixel 4-adjacent to the
+    // plain region was tested by the plain fill (each span's ends and the
+    // rows above and below it), so the hybrid region is the plain region
+    // plus what its rejected pixels that join the hybrid fill reach: the
+    // plain region is not filled again.
+    const auto fill = [&]<bool kHybrid>(const Region& start) {
       // A pixel is joined (in the region), joinable (tested, joins, waiting
       // on the stack) or rejected (tested, does not join: never tested again).
       const uint32_t joined = ws.next_stamp, joinable = ws.next_stamp + 1,
                      rejected = ws.next_stamp + 2;
       ws.next_stamp += 3;
-      uint32_t* const stamp = ws.stamp.data();
       for (int x = 0; x < pw; ++x) stamp[x] = stamp[(sh + 1) * pw + x] = rejected;
       for (int y = 1; y <= sh; ++y) stamp[y * pw] = stamp[y * pw + sw + 1] = rejected;
-      // At most one push per run of joinable pixels in the rows above and
-      // below each filled span: fewer than 2 (area + 1).
-      const size_t stack_size = 2 * static_cast<size_t>(s.area()) + 2;
-      if (ws.stack.size() < stack_size) ws.stack.resize(stack_size);
-      uint32_t* const stack = ws.stack.data();
       int top = 0;
-      const uint8_t* const origin = image.ptr<uint8_t>(s.y) + 3 * s.x;
-      const size_t step = image.step[0];
-      const auto joins = [&](int lx, int ly) {
-        const uint8_t* const p = origin + ly * step + 3 * lx;
-        const Bgr c{p[0], p[1], p[2]};
-        if (Distance2(c, ref) <= tolerance2) return true;
+      const auto joins = [&](const uint8_t* p, bool plain_tested) {
+        if (!plain_tested) {
+          const Bgr c{p[0], p[1], p[2]};
+          if (Distance2(c, ref) <= tolerance2) return true;
+        }
         if constexpr (!kHybrid) return false;
         // Hybrid fill: anything unlike every background colour joins too
         // (a sign's figure inside its face).
@@ -269,23 +293,29 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
         // One test for "stamped by this fill": joined, joinable and rejected
         // are consecutive.
         if (const uint32_t state = st - joined; state < 3) return state == 1;
-        const bool j = joins(lx, ly);
+        bool plain_tested = false;
+        if constexpr (kHybrid) {
+          if (st == plain_joined) return false;  // in the region already
+          plain_tested = st == plain_rejected;   // failed the plain test
+        }
+        const bool j = joins(origin + ly * step + 3 * lx, plain_tested);
         st = j ? joinable : rejected;
+        if constexpr (!kHybrid)
+          if (!j) ws.rejected[rejected_count++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
         return j;
       };
-      {
+      Region region = start;
+      if constexpr (kHybrid) {
+        for (int k = 0; k < rejected_count; ++k) {
+          const uint32_t packed = ws.rejected[k];
+          if (can_join(static_cast<int>(packed & 0xffffu), static_cast<int>(packed >> 16)))
+            stack[top++] = packed;
+        }
+      } else {
         const int lx = seed.x - s.x, ly = seed.y - s.y;
         stamp[(ly + 1) * pw + lx + 1] = joinable;
         stack[top++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
       }
-      // S's borders that are not the image's: reaching one means the region
-      // may go on beyond S (an image border bounds the object as well as S
-      // would). The fill stops there: the answer is a larger S or none.
-      const int stop_x0 = s.x > 0 ? 0 : -1, stop_y0 = s.y > 0 ? 0 : -1;
-      const int stop_x1 = s.x + sw < image.cols ? sw - 1 : -1;
-      const int stop_y1 = s.y + sh < image.rows ? sh - 1 : -1;
-      Region region;
-      int bx0 = seed.x - s.x, by0 = seed.y - s.y, bx1 = bx0, by1 = by0;
       // Span fill: a popped pixel's run along its row joins as one span, and
       // the rows above and below are scanned along the span for new runs.
       while (top > 0) {
@@ -302,10 +332,10 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
           region.touches = true;
           break;
         }
-        bx0 = std::min(bx0, xl);
-        bx1 = std::max(bx1, xr);
-        by0 = std::min(by0, y);
-        by1 = std::max(by1, y);
+        region.x0 = std::min(region.x0, xl);
+        region.x1 = std::max(region.x1, xr);
+        region.y0 = std::min(region.y0, y);
+        region.y1 = std::max(region.y1, y);
         for (const int ny : {y - 1, y + 1}) {
           bool in_run = false;
           for (int i = xl; i <= xr; ++i) {
@@ -315,7 +345,6 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
           }
         }
       }
-      region.box = cv::Rect(bx0 + s.x, by0 + s.y, bx1 - bx0 + 1, by1 - by0 + 1);
       return region;
     };
     // 6. The zoom's acceptance test on a fitted box (3.5), given the features.
@@ -332,7 +361,10 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     // contains the plain one (its test is the plain test or another), so when
     // the plain fill reaches S's border the hybrid one does too, and is not
     // run - the same answer as hybrid first, for less work.
-    const Region plain = fill.template operator()<false>();
+    Region empty;
+    empty.x0 = empty.x1 = seed.x - s.x;
+    empty.y0 = empty.y1 = seed.y - s.y;
+    const Region plain = fill.template operator()<false>(empty);
     fit.region_px = plain.count;
     if (plain.touches) {
       if (growth < o.max_growths) {
@@ -342,22 +374,22 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
       return unfitted(WindowFitStatus::kUnbounded);
     }
     if (o.join_foreground) {
-      const Region hybrid = fill.template operator()<true>();
-      if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.box)) {
+      const Region hybrid = fill.template operator()<true>(plain);
+      if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.Box(s))) {
         fit.region_px = hybrid.count;
         fit.status = WindowFitStatus::kFitted;
-        fit.rect = hybrid.box;
+        fit.rect = hybrid.Box(s);
         return fit;
       }
     }
     if (plain.count < o.min_region_px) {
       return unfitted(WindowFitStatus::kTooSmall);
     }
-    if (!edge_supported(plain.box)) {
+    if (!edge_supported(plain.Box(s))) {
       return unfitted(WindowFitStatus::kNoEdgeSupport);
     }
     fit.status = WindowFitStatus::kFitted;
-    fit.rect = plain.box;
+    fit.rect = plain.Box(s);
     return fit;
   }
 }

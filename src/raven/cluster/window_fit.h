@@ -29,7 +29,9 @@
 //     fill (join_foreground: pixels unlike every background colour join
 //     too) whose region is kept when it passes steps 5 and 6, else plain
 //     (the plain fill is run first: when it reaches S's border, so does the
-//     hybrid one, which then need not run). In the plain fill a pixel joins
+//     hybrid one, which then need not run; else the hybrid region is grown
+//     from the plain one's rejected rim, not filled again). In the plain
+//     fill a pixel joins
 //     when its colour is within tolerance of the reference colour (the mean
 //     of the seed's 3x3 neighbours within tolerance of the seed, so that
 //     sensor noise does not pick the reference and a small object's rim
@@ -139,6 +141,7 @@ struct WindowFitWorkspace {
   std::vector<uint32_t> stamp;
   uint32_t next_stamp = 1;
   std::vector<uint32_t> stack;  // fill stack: S-local (x, y), y in the high half
+  std::vector<uint32_t> rejected;  // the plain fill's rejected pixels, packed as on the stack
 };
 
 // image: CV_8UC3 (the right image the windows are on); window: inside the

@@ -206,6 +206,36 @@ TEST(WindowFit, TheHybridFillKeepsASignFaceCutByItsFigure) {
   EXPECT_EQ(f.region_px, face.area());
 }
 
+TEST(WindowFit, TheHybridRegionReachesEveryPieceOfAFaceThroughItsFigure) {
+  // A yellow face cut into four by a dark cross: the plain fill holds one
+  // quarter; the hybrid region grows from the quarter's rejected rim over
+  // the cross (unlike every ring colour) into the three other quarters,
+  // which join by the plain test: the whole face, every pixel once.
+  cv::Mat img = Clutter({90, 70}, 21);
+  const cv::Rect face(30, 20, 17, 15);
+  cv::rectangle(img, face, cv::Scalar(0, 210, 230), cv::FILLED);
+  cv::rectangle(img, cv::Rect(37, 20, 2, 15), cv::Scalar(20, 20, 20), cv::FILLED);
+  cv::rectangle(img, cv::Rect(30, 26, 17, 2), cv::Scalar(20, 20, 20), cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  const cv::Rect window(39, 28, 8, 7);  // the lower right quarter (S holds the face)
+  o.join_foreground = false;
+  WindowFit f = FitWindowToColourRegion(img, window, o, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, cv::Rect(39, 28, 8, 7));
+  EXPECT_EQ(f.region_px, 8 * 7);
+  o.join_foreground = true;
+  f = FitWindowToColourRegion(img, window, o, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, face);
+  EXPECT_EQ(f.region_px, face.area());
+  // The same fit again in the same workspace (stamps of earlier fits left
+  // in it) gives the same answer.
+  const WindowFit again = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_EQ(again.rect, f.rect);
+  EXPECT_EQ(again.region_px, f.region_px);
+}
+
 TEST(WindowFit, AllWindowsAreFittedInPlace) {
   cv::Mat img = Clutter({80, 60}, 9);
   const cv::Rect a(10, 10, 8, 8), b(50, 30, 10, 6);
