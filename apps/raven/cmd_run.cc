@@ -44,6 +44,7 @@ struct RunFlags {
   double colour_likeness = RavenPipelineOptions{}.features.colour_likeness_threshold;
   std::string fit_windows = RavenPipelineOptions{}.fit_windows ? "on" : "off";
   double fit_tolerance = RavenPipelineOptions{}.window_fit.tolerance;
+  int second_fit_px = RavenPipelineOptions{}.window_fit.second_fit_min_px;
   std::string merge = "none";
   std::string subpixel = "interpolated";
   bool fuse = false;
@@ -199,6 +200,13 @@ Command AddRunCommand(CLI::App& root) {
                   "--fit-windows: largest colour distance (eq. 3-1) from the object's colour "
                   "(default 34)")
       ->check(CLI::Range(1.0, 442.0));
+  app->add_option("--second-fit-px", flags->second_fit_px,
+                  "--fit-windows: a zoom window at least this many pixels on each side is fitted "
+                  "a second time, from its most conspicuous colour unlike the first fit's (a sign "
+                  "beside a dark shadow that won the first seed), and both fits are ranged "
+                  "(default 4; 0: off; on the raven drives confidence 0.955 against 0.939 off, "
+                  "at about 1.15x the time)")
+      ->check(CLI::Range(0, 100000));
   app->add_option("--merge", flags->merge,
                   "Overlapping zoom windows: union (3.5) | keep-largest (4.5.1) | none (default: on the raven drive confidence 0.05 union, 0.17 keep-largest, 0.32 none)")
       ->check(CLI::IsMember({"union", "keep-largest", "none"}));
@@ -385,6 +393,7 @@ Command AddRunCommand(CLI::App& root) {
     options.features.colour_likeness_threshold = f.colour_likeness;
     options.fit_windows = f.fit_windows == "on";
     options.window_fit.tolerance = f.fit_tolerance;
+    options.window_fit.second_fit_min_px = f.second_fit_px;
     if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);

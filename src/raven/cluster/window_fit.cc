@@ -123,6 +123,7 @@ std::string WindowFitOptions::Check() const {
   if (!(std::isfinite(foreground_contrast) && foreground_contrast > 0 && foreground_contrast <= 450))
     return "foreground_contrast: must be in (0, 450]";
   if (min_region_px < 1) return "min_region_px: must be >= 1";
+  if (second_fit_min_px < 0) return "second_fit_min_px: must be >= 0";
   if (edge_band_px < 1) return "edge_band_px: must be >= 1";
   if (!(std::isfinite(min_edge_density) && min_edge_density >= 0))
     return "min_edge_density: must be finite and >= 0";
@@ -142,16 +143,23 @@ const char* WindowFitStatusName(WindowFitStatus status) {
   return "unknown";
 }
 
-WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
-                                  const WindowFitOptions& o, WindowFitWorkspace& ws,
-                                  const FeatureIntegral* features) {
+namespace {
+
+void CheckFitInputs(const cv::Mat& image, const cv::Rect& window, const char* what) {
   if (image.empty() || image.type() != CV_8UC3)
-    throw std::invalid_argument("FitWindowToColourRegion: image must be non-empty CV_8UC3");
+    throw std::invalid_argument(std::string(what) + ": image must be non-empty CV_8UC3");
   if (image.cols > 65535 || image.rows > 65535)  // the fill packs (x, y) in 16 bits each
-    throw std::invalid_argument("FitWindowToColourRegion: image wider or taller than 65535 px");
+    throw std::invalid_argument(std::string(what) + ": image wider or taller than 65535 px");
   if (window.width <= 0 || window.height <= 0 ||
       (window & cv::Rect(0, 0, image.cols, image.rows)) != window)
-    throw std::invalid_argument("FitWindowToColourRegion: window must be non-empty and inside the image");
+    throw std::invalid_argument(std::string(what) + ": window must be non-empty and inside the image");
+}
+
+// Steps 2-6 (window_fit.h). unlike: seeds within the tolerance of this
+// colour are not taken (a second fit); max_growths: step 5's growths of S.
+WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptions& o,
+              WindowFitWorkspace& ws, const FeatureIntegral* features, const Bgr* unlike,
+              int max_growths) {
   WindowFit fit;
   fit.rect = window;
   double margin_factor = o.margin_factor;
@@ -181,6 +189,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     const int stride = std::max(1, std::max(window.width, window.height) / 8);
     for (int y = window.y; y < window.y + window.height; y += stride) {
       for (int x = window.x; x < window.x + window.width; x += stride) {
+        if (unlike && Distance2(At(image, x, y), *unlike) <= tolerance2) continue;
         const int nearest2 = static_cast<int>(background.Nearest2(image.ptr<uint8_t>(y) + 3 * x));
         if (nearest2 > best2) {
           best2 = nearest2;
@@ -192,7 +201,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     if (fit.seed_contrast < o.min_seed_contrast) {
       // Either nothing stands out, or S's border lies on the object itself
       // (a piece of a large target): a larger S tells which.
-      if (o.grow_on_low_contrast && growth < o.max_growths) {
+      if (o.grow_on_low_contrast && growth < max_growths) {
         grow_search_region();
         continue;
       }
@@ -216,6 +225,8 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
         }
       ref = {b / n, g / n, r / n};  // n >= 1: the seed itself
     }
+    fit.reference = cv::Vec3b(static_cast<uint8_t>(ref.b), static_cast<uint8_t>(ref.g),
+                              static_cast<uint8_t>(ref.r));
     // 4. Fixed-range fill from the seed (the seed itself always joins, even
     // when the reference differs from it by more than the tolerance): the
     // 4-connected region, filled span by span (below). Whether a pixel joins
@@ -367,7 +378,7 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
     const Region plain = fill.template operator()<false>(empty);
     fit.region_px = plain.count;
     if (plain.touches) {
-      if (growth < o.max_growths) {
+      if (growth < max_growths) {
         grow_search_region();
         continue;
       }
@@ -394,6 +405,23 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
   }
 }
 
+}  // namespace
+
+WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
+                                  const WindowFitOptions& options, WindowFitWorkspace& workspace,
+                                  const FeatureIntegral* features) {
+  CheckFitInputs(image, window, "FitWindowToColourRegion");
+  return Fit(image, window, options, workspace, features, nullptr, options.max_growths);
+}
+
+WindowFit FitSecondColourRegion(const cv::Mat& image, const cv::Rect& window,
+                                const cv::Vec3b& first_reference, const WindowFitOptions& options,
+                                WindowFitWorkspace& workspace, const FeatureIntegral* features) {
+  CheckFitInputs(image, window, "FitSecondColourRegion");
+  const Bgr unlike{first_reference[0], first_reference[1], first_reference[2]};
+  return Fit(image, window, options, workspace, features, &unlike, /*max_growths=*/0);
+}
+
 void FitWindowsToColourRegions(const cv::Mat& image, std::span<cv::Rect> windows,
                                const WindowFitOptions& options, std::vector<WindowFit>& fits,
                                WindowFitWorkspace& workspace, const FeatureIntegral* features) {
@@ -404,6 +432,29 @@ void FitWindowsToColourRegions(const cv::Mat& image, std::span<cv::Rect> windows
     const WindowFit f = FitWindowToColourRegion(image, w, options, workspace, features);
     w = f.rect;
     fits.push_back(f);
+  }
+}
+
+void FitSecondColourRegions(const cv::Mat& image, std::span<const cv::Rect> windows,
+                             std::span<const WindowFit> fits, const WindowFitOptions& options,
+                             std::vector<cv::Rect>& second_windows, std::vector<int>& second_of,
+                             WindowFitWorkspace& workspace, const FeatureIntegral* features) {
+  if (const std::string e = options.Check(); !e.empty())
+    throw std::invalid_argument("FitSecondColourRegions: " + e);
+  if (fits.size() != windows.size())
+    throw std::invalid_argument("FitSecondColourRegions: one fit per window expected");
+  second_windows.clear();
+  second_of.clear();
+  if (options.second_fit_min_px <= 0) return;
+  for (size_t i = 0; i < windows.size(); ++i) {
+    const cv::Rect& w = windows[i];
+    if (fits[i].status != WindowFitStatus::kFitted || w.width < options.second_fit_min_px ||
+        w.height < options.second_fit_min_px)
+      continue;
+    const WindowFit second = FitSecondColourRegion(image, w, fits[i].reference, options, workspace, features);
+    if (second.status != WindowFitStatus::kFitted) continue;
+    second_windows.push_back(second.rect);
+    second_of.push_back(static_cast<int>(i));
   }
 }
 

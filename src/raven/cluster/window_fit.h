@@ -46,6 +46,9 @@
 //     density and each edge's floor. A region that filled a stretch of road,
 //     sky or lawn has no contrast features along some of its edges: the
 //     window then stays as the zoom made it.
+//  7. A window large enough to hold two colour regions (second_fit_min_px)
+//     is fitted again from its most conspicuous colour unlike the first
+//     fit's: both fits go on to correspondence.
 // (Measured and left out: unioning fitted windows of one colour that touch,
 // for a sign face cut into pieces by its own figure - on the `raven` drives
 // it lowered the confidence of detection from 0.864 to 0.801, joining signs
@@ -109,6 +112,20 @@ struct WindowFitOptions {
   double foreground_contrast = 40.0;
   // Smallest region, pixels.
   int min_region_px = 4;
+  // Beyond step 3: a zoom window both of whose sides are at least this many
+  // pixels may hold two conspicuous colour regions (a sign before a tree's
+  // dark shadow, whose seed wins the window); it is fitted a second time
+  // (FitSecondColourRegion) from its most conspicuous pixel whose colour is
+  // farther than `tolerance` from the first fit's reference, in the first
+  // search region only (no growth), and both fits are kept. 0: off.
+  // Measured on the `raven` drives (seeds 1-3, 160x120, calibrated rig;
+  // confidence, median |w| / |h| errors, phantoms per frame, pipeline time):
+  // off 0.939, 11.8 % / 15.8 %, 0.41, 1.24 ms; 4 px 0.955 (crosswalk 0.86 ->
+  // 0.93), 10.9 % / 14.4 %, 0.43, 1.42 ms; 6 px 0.951, 11.0 % / 15.1 %, 0.42.
+  // With growth as in step 5: 0.956 but 0.51 phantoms. On the `hd` drive
+  // (4 px): crosswalk 0.79 -> 0.97, merge-left 0.94 -> 0.97, x error p95
+  // 2.93 -> 2.57 %, 13.7 -> 16.1 ms.
+  int second_fit_min_px = 4;
   // Step 6 (with features): edge band and densities as in
   // HistogramZoomOptions (the pipeline copies the zoom's).
   int edge_band_px = 2;
@@ -131,6 +148,7 @@ struct WindowFit {
   WindowFitStatus status = WindowFitStatus::kLowContrast;
   int region_px = 0;             // pixels in the colour region (kUnbounded: up to where the fill stopped)
   double seed_contrast = 0;      // the seed's distance to the nearest background colour
+  cv::Vec3b reference{0, 0, 0};  // the fill's reference colour (BGR; when a seed was taken)
 };
 
 struct WindowFitWorkspace {
@@ -151,11 +169,32 @@ WindowFit FitWindowToColourRegion(const cv::Mat& image, const cv::Rect& window,
                                   const WindowFitOptions& options, WindowFitWorkspace& workspace,
                                   const FeatureIntegral* features = nullptr);
 
+// The window's second colour region (options.second_fit_min_px): the fit
+// from the most conspicuous pixel whose colour is farther than
+// options.tolerance from `first_reference` (the first fit's reference), in
+// the first search region only; kLowContrast when no such pixel stands out.
+WindowFit FitSecondColourRegion(const cv::Mat& image, const cv::Rect& window,
+                                const cv::Vec3b& first_reference, const WindowFitOptions& options,
+                                WindowFitWorkspace& workspace,
+                                const FeatureIntegral* features = nullptr);
+
 // All windows in place (rects replaced where fitted); `fits` gets one entry
 // per window. Allocation-free once the vectors have capacity.
 void FitWindowsToColourRegions(const cv::Mat& image, std::span<cv::Rect> windows,
                                const WindowFitOptions& options, std::vector<WindowFit>& fits,
                                WindowFitWorkspace& workspace,
                                const FeatureIntegral* features = nullptr);
+
+// The second fits of the zoom windows `windows` (as the zoom made them)
+// whose first fit `fits[i]` (FitWindowsToColourRegions) is kFitted and
+// whose sides are both at least options.second_fit_min_px: each kFitted
+// second fit's rect is appended to `second_windows` (cleared first) and its
+// window's index to `second_of`. Nothing when second_fit_min_px is 0.
+// Allocation-free once the vectors have capacity.
+void FitSecondColourRegions(const cv::Mat& image, std::span<const cv::Rect> windows,
+                             std::span<const WindowFit> fits, const WindowFitOptions& options,
+                             std::vector<cv::Rect>& second_windows, std::vector<int>& second_of,
+                             WindowFitWorkspace& workspace,
+                             const FeatureIntegral* features = nullptr);
 
 }  // namespace raven

@@ -136,23 +136,35 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
 
   stage = Clock::now();
   HistogramZoom(features_, right_used_->size(), options_.zoom, zoom_workspace_, zoom_);
-  zoom_rects_.clear();
-  for (const ZoomWindow& w : zoom_.windows) zoom_rects_.push_back(w.rect);
-  if (options_.fit_windows)
+  zoom_windows_.clear();
+  for (const ZoomWindow& w : zoom_.windows) zoom_windows_.push_back(w.rect);
+  zoom_rects_ = zoom_windows_;  // capacity kept: no allocation once warm
+  const int first_fits = static_cast<int>(zoom_rects_.size());
+  if (options_.fit_windows) {
+    const FeatureIntegral* edge_features = options_.fit_edge_test ? &zoom_workspace_.integral : nullptr;
     FitWindowsToColourRegions(*right_used_, zoom_rects_, options_.window_fit, fits_, fit_workspace_,
-                              options_.fit_edge_test ? &zoom_workspace_.integral : nullptr);
+                              edge_features);
+    // Large windows' second colour regions go on beside the first fits.
+    FitSecondColourRegions(*right_used_, zoom_windows_, fits_, options_.window_fit, second_rects_,
+                           second_of_, fit_workspace_, edge_features);
+    zoom_rects_.insert(zoom_rects_.end(), second_rects_.begin(), second_rects_.end());
+  }
+  // The zoom window a (first or second) fit came from.
+  const auto zoom_window_of = [&](int i) -> const ZoomWindow& {
+    return zoom_.windows[i < first_fits ? i : second_of_[i - first_fits]];
+  };
   window_rects_.clear();
   if (options_.duplicate_iou > 0) {
     // The thesis grid and the offset grid often zoom onto the same object:
     // keep the window with the most features of each near-duplicate set
     // (intersection over union >= duplicate_iou), so the object is
     // corresponded once.
-    order_.resize(zoom_.windows.size());
+    order_.resize(zoom_rects_.size());
     for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
     // std::sort with an index tie-break: deterministic like a stable sort,
     // without stable_sort's temporary buffer (no allocation per frame).
     std::sort(order_.begin(), order_.end(), [&](int a, int b) {
-      const int fa = zoom_.windows[a].feature_count, fb = zoom_.windows[b].feature_count;
+      const int fa = zoom_window_of(a).feature_count, fb = zoom_window_of(b).feature_count;
       return fa != fb ? fa > fb : a < b;
     });
     // Each window is compared only with the kept ones near it (a grid of

@@ -253,6 +253,63 @@ TEST(WindowFit, AllWindowsAreFittedInPlace) {
   EXPECT_EQ(windows[2], b);
 }
 
+TEST(WindowFit, AWindowOnTwoColourRegionsGetsASecondFitOnTheOtherOne) {
+  // A red and a yellow square in one large window on clutter: the first
+  // fit takes the more conspicuous (red, farther from the clutter's green),
+  // the second the other.
+  cv::Mat img = Clutter({90, 70}, 5);
+  const cv::Rect red(30, 26, 7, 7), yellow(40, 27, 6, 6);
+  cv::rectangle(img, red, cv::Scalar(200, 30, 220), cv::FILLED);  // magenta-red
+  cv::rectangle(img, yellow, cv::Scalar(0, 210, 230), cv::FILLED);
+  const cv::Rect window(28, 24, 20, 12);
+  WindowFitWorkspace ws;
+  const WindowFitOptions o;
+  const WindowFit first = FitWindowToColourRegion(img, window, o, ws);
+  ASSERT_EQ(first.status, WindowFitStatus::kFitted) << WindowFitStatusName(first.status);
+  EXPECT_EQ(first.rect, red);
+  EXPECT_EQ(first.reference, cv::Vec3b(200, 30, 220));
+  const WindowFit second = FitSecondColourRegion(img, window, first.reference, o, ws);
+  ASSERT_EQ(second.status, WindowFitStatus::kFitted) << WindowFitStatusName(second.status);
+  EXPECT_EQ(second.rect, yellow);
+
+  // Over a list: only fitted windows of at least second_fit_min_px a side.
+  const std::vector<cv::Rect> zoom = {window, cv::Rect(31, 27, 3, 3), cv::Rect(5, 50, 20, 12)};
+  std::vector<cv::Rect> fitted = zoom;
+  std::vector<WindowFit> fits;
+  FitWindowsToColourRegions(img, fitted, o, fits, ws);
+  EXPECT_EQ(fits[1].status, WindowFitStatus::kFitted);      // a piece of the red square, 3 px
+  EXPECT_EQ(fits[2].status, WindowFitStatus::kLowContrast);  // clutter only
+  std::vector<cv::Rect> seconds;
+  std::vector<int> second_of;
+  FitSecondColourRegions(img, zoom, fits, o, seconds, second_of, ws);
+  ASSERT_EQ(seconds.size(), 1u);
+  EXPECT_EQ(seconds[0], yellow);
+  EXPECT_EQ(second_of[0], 0);
+  WindowFitOptions off = o;
+  off.second_fit_min_px = 0;
+  FitSecondColourRegions(img, zoom, fits, off, seconds, second_of, ws);
+  EXPECT_TRUE(seconds.empty());
+  EXPECT_TRUE(second_of.empty());
+}
+
+TEST(WindowFit, ASecondFitDoesNotGrowItsSearchRegion) {
+  // The second colour region (a yellow bar) runs out of the window's
+  // search region: a first fit would grow S (step 5); the second is
+  // unbounded instead.
+  cv::Mat img = Clutter({120, 90}, 8);
+  cv::rectangle(img, cv::Rect(50, 38, 4, 4), cv::Scalar(200, 30, 220), cv::FILLED);
+  cv::rectangle(img, cv::Rect(50, 43, 60, 2), cv::Scalar(0, 210, 230), cv::FILLED);
+  const cv::Rect window(49, 37, 6, 9);
+  WindowFitWorkspace ws;
+  const WindowFitOptions o;
+  const WindowFit first = FitWindowToColourRegion(img, window, o, ws);
+  ASSERT_EQ(first.status, WindowFitStatus::kFitted) << WindowFitStatusName(first.status);
+  EXPECT_EQ(first.rect, cv::Rect(50, 38, 4, 4));
+  const WindowFit second = FitSecondColourRegion(img, window, first.reference, o, ws);
+  EXPECT_EQ(second.status, WindowFitStatus::kUnbounded) << WindowFitStatusName(second.status);
+  EXPECT_EQ(second.rect, window);
+}
+
 TEST(WindowFit, BadInputsAndOptionsAreRefused) {
   const cv::Mat img = Clutter({40, 30}, 10);
   WindowFitWorkspace ws;
