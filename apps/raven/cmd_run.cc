@@ -55,6 +55,7 @@ struct RunFlags {
   double road_patch = RavenPipelineOptions{}.road_patch.fraction;
   int depth_edge_px = RavenPipelineOptions{}.depth_edge.min_width_px;
   std::string left_right_check = "on";
+  std::string interior_test = RavenPipelineOptions{}.depth_edge.interior_test ? "on" : "off";
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
   double max_error = 40.0;
   double max_uniqueness = 0.85;
@@ -246,6 +247,12 @@ Command AddRunCommand(CLI::App& root) {
                   "clearly different disparities lies across a depth edge and is reported as the half "
                   "its match came from (default 6, 0: off)")
       ->check(CLI::Range(0, 100000));
+  app->add_option("--interior-test", flags->interior_test,
+                  "Interior test: a window at least --depth-edge-px wide whose interior (less a "
+                  "quarter of its width each side) matches at a clearly different disparity is "
+                  "dropped (its match came from its borders: sky or a far facade seen between two "
+                  "trees): on (default) | off")
+      ->check(CLI::IsMember({"on", "off"}));
   app->add_option("--left-right-check", flags->left_right_check,
                   "Left-right check: a window whose match, matched back from the left image, shows "
                   "something farther than the window was found (a background hidden from the left "
@@ -385,6 +392,7 @@ Command AddRunCommand(CLI::App& root) {
     options.road_patch.fraction = f.road_patch;
     options.depth_edge.min_width_px = f.depth_edge_px;
     options.left_right.enabled = f.left_right_check == "on";
+    options.depth_edge.interior_test = f.interior_test == "on";
     options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);
     options.correspondence.max_error = f.max_error;

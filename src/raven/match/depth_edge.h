@@ -22,6 +22,16 @@
 // neither do halves that both miss the window's disparity (each a mixture,
 // like the halves of a triangle, each with background beside a slanted
 // side): the window is kept as it is.
+//
+// The interior test (InteriorAgrees), of the same family: a window's
+// interior (the window less interior_cut of its width on each side)
+// corresponded near the window's disparity, searched as the halves are.
+// When it is accepted at a disparity beyond the tolerance, the window's
+// match came from its left and right borders, which belong to something
+// else - sky or a far facade seen between two trees, whose region fill is
+// bounded by the trees' edges and whose band matches at the trees'
+// disparity - and the window is dropped. An interior that cannot be
+// matched (no texture, ambiguous) says nothing.
 #pragma once
 
 #include <string>
@@ -56,6 +66,14 @@ struct DepthEdgeOptions {
   // (rounded up) plus this margin either way, pixels (a step the tolerance
   // counts must be found, and little more).
   int search_px = 3;
+  // The interior test (windows at least min_width_px wide): on by default.
+  // Measured on the `raven` drives (seeds 1-3, the calibrated rig, second
+  // colour fits on; phantoms per frame, confidence of detection): off 0.43,
+  // 0.955; a quarter cut 0.39, 0.955; a third 0.34, 0.946 (yield and the
+  // vehicle lose frames); a sixth 0.41, 0.955. The hd drive: phantoms 4.58
+  // -> 3.30, every target's confidence and error the same.
+  bool interior_test = true;
+  double interior_cut = 0.25;  // of the window's width, each side: (0, 0.5)
   std::string Check() const;
 };
 
@@ -75,5 +93,15 @@ DepthEdgeSplit SplitAtDepthEdge(const cv::Mat& left, const cv::Mat& right, const
                                 const CorrespondenceOptions& correspondence,
                                 CorrespondenceWorkspace& workspace,
                                 const cv::Matx23d* left_from_aligned = nullptr);
+
+// The interior test: false when `window` (at least options.min_width_px
+// wide; options.interior_test) has an interior that matches, near
+// disparity_px, at a disparity more than max(tolerance_px, tolerance_rel x
+// disparity_px) away (the window's match came from its borders); true
+// otherwise, untested windows included. Arguments as for SplitAtDepthEdge.
+bool InteriorAgrees(const cv::Mat& left, const cv::Mat& right, const cv::Rect& window,
+                    double disparity_px, const DepthEdgeOptions& options,
+                    const CorrespondenceOptions& correspondence, CorrespondenceWorkspace& workspace,
+                    const cv::Matx23d* left_from_aligned = nullptr);
 
 }  // namespace raven

@@ -33,6 +33,7 @@ struct PipelineCounts {
   int fused_away = 0;         // windows absorbed by range fusion
   int rejected_road = 0, rejected_world = 0, rejected_infinite = 0;
   int depth_edge_splits = 0;  // windows across a depth edge reported as their matched half
+  int rejected_interior = 0;    // windows whose interior matches at another range (depth_edge.h)
   int rejected_left_right = 0;  // windows whose match, matched back, lands elsewhere
   int detections = 0;
 };

@@ -243,10 +243,17 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       m = MapWindow(*geometry_, box, disparity_px, options_.depth);
       if (!ranged(m)) continue;
     }
-    // Matched back from the left image, what the window's match shows must
-    // not lie farther than the window was found (an occluded background).
     const cv::Rect reported(static_cast<int>(box.x), static_cast<int>(box.y), static_cast<int>(box.width),
                             static_cast<int>(box.height));
+    // A window whose interior matches at another range was matched by its
+    // borders (sky between two trees).
+    if (!InteriorAgrees(*left_used_, *right_used_, reported, disparity_px, options_.depth_edge,
+                        options_.correspondence, correspondence_workspace_, left_map)) {
+      ++result.counts.rejected_interior;
+      continue;
+    }
+    // Matched back from the left image, what the window's match shows must
+    // not lie farther than the window was found (an occluded background).
     if (!IsLeftRightConsistent(*left_used_, *right_used_, reported, disparity_px, options_.left_right,
                                options_.correspondence, correspondence_workspace_, left_map)) {
       ++result.counts.rejected_left_right;

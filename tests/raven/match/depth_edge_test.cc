@@ -87,6 +87,48 @@ TEST(DepthEdge, NarrowWindowsAndTheTestOffAreNotTested) {
   EXPECT_FALSE(Split(s, across, kBoxDisparity, tolerant).straddles);
 }
 
+bool Interior(const Scene& s, const cv::Rect& window, double disparity, const DepthEdgeOptions& options = {}) {
+  CorrespondenceWorkspace ws;
+  return InteriorAgrees(s.left, s.right, window, disparity, options, CorrespondenceOptions{}, ws);
+}
+
+TEST(InteriorTest, AWindowMatchedByItsBordersIsRefused) {
+  const Scene s = MakeScene();
+  // Six columns of background either side of the box: the interior (a
+  // quarter of the width cut each side) lies on the box.
+  const cv::Rect around(kBox.x - 6, 50, kBox.width + 12, 10);
+  // Found at the background's disparity (its borders'), the interior says
+  // the box's: the window's match came from its borders.
+  EXPECT_FALSE(Interior(s, around, kBackgroundDisparity));
+  // Found at the box's disparity, the interior agrees.
+  EXPECT_TRUE(Interior(s, around, kBoxDisparity));
+  // A window on one surface agrees with its interior.
+  EXPECT_TRUE(Interior(s, cv::Rect(64, 44, 16, 12), kBoxDisparity));
+  EXPECT_TRUE(Interior(s, cv::Rect(10, 80, 20, 12), kBackgroundDisparity));
+}
+
+TEST(InteriorTest, ATexturelessInteriorNarrowWindowsAndTheTestOffSayNothing) {
+  const Scene s = MakeScene();
+  // Background columns either side of a stretch of the flat stripe: the
+  // interior has nothing to match.
+  EXPECT_TRUE(Interior(s, cv::Rect(kGrey.x - 6, 20, 24, 10), kBackgroundDisparity));
+  const cv::Rect around(kBox.x - 6, 50, kBox.width + 12, 10);
+  DepthEdgeOptions narrow_limit;
+  narrow_limit.min_width_px = around.width + 1;
+  EXPECT_TRUE(Interior(s, around, kBackgroundDisparity, narrow_limit));
+  DepthEdgeOptions off;
+  off.interior_test = false;
+  EXPECT_TRUE(Interior(s, around, kBackgroundDisparity, off));
+  // A cut that leaves the box's edges in the interior still sees the box.
+  DepthEdgeOptions thin;
+  thin.interior_cut = 0.1;
+  EXPECT_FALSE(Interior(s, around, kBackgroundDisparity, thin));
+  DepthEdgeOptions bad;
+  bad.interior_cut = 0.5;
+  EXPECT_NE(bad.Check().find("interior_cut"), std::string::npos);
+  EXPECT_THROW(Interior(s, around, kBoxDisparity, bad), std::invalid_argument);
+}
+
 TEST(DepthEdge, RefusesBadOptions) {
   const Scene s = MakeScene();
   DepthEdgeOptions bad;
