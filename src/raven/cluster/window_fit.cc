@@ -372,10 +372,10 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
     // contains the plain one (its test is the plain test or another), so when
     // the plain fill reaches S's border the hybrid one does too, and is not
     // run - the same answer as hybrid first, for less work.
-    Region empty;
-    empty.x0 = empty.x1 = seed.x - s.x;
-    empty.y0 = empty.y1 = seed.y - s.y;
-    const Region plain = fill.template operator()<false>(empty);
+    Region at_seed;  // the plain fill starts from the seed's box, no pixel counted
+    at_seed.x0 = at_seed.x1 = seed.x - s.x;
+    at_seed.y0 = at_seed.y1 = seed.y - s.y;
+    const Region plain = fill.template operator()<false>(at_seed);
     fit.region_px = plain.count;
     if (plain.touches) {
       if (growth < max_growths) {
