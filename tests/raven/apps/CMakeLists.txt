@@ -2,7 +2,7 @@ raven_add_test(raven_cli_test
   SRCS
     raven_cli_test.cc
   LINK_LIBS
-    opencv_core
+    opencv_core nlohmann_json::nlohmann_json
 )
 add_dependencies(raven_cli_test raven)
 

@@ -4,8 +4,12 @@
 #include <fstream>
 
 #include <cmath>
+#include <sstream>
+#include <string>
+#include <vector>
 
 #include <gmock/gmock.h>
+#include <nlohmann/json.hpp>
 #include <opencv2/core.hpp>
 #include <gtest/gtest.h>
 
@@ -79,6 +83,31 @@ TEST(RavenCli, RunWritesOneLinePerFrame) {
   const auto r = RunRaven("run --quiet --sequence " + (dir / "seq") + " --out " + (dir / "det.jsonl"));
   EXPECT_EQ(r.exit_status, 0) << r.err;
   EXPECT_EQ(CountLines(testing::ReadWhole(dir.path() / "det.jsonl")), 3);
+}
+
+// The second colour fits (--second-fit-px) and the interior test
+// (--interior-test) are wired to the pipeline: turning each off changes what
+// three frames of the raven drive give; bad values are usage errors.
+TEST(RavenCli, RunSecondFitAndInteriorTestSwitches) {
+  testing::TempDir dir;
+  ASSERT_EQ(RunRaven("simulate --scenario raven --frames 3 --quiet --out " + (dir / "seq")).exit_status, 0);
+  const auto objects = [&](const std::string& flags) {
+    const std::string out = dir / "det.jsonl";
+    const auto r = RunRaven("run --quiet --sequence " + (dir / "seq") + " --out " + out + " " + flags);
+    EXPECT_EQ(r.exit_status, 0) << flags << ": " << r.err;
+    std::vector<size_t> counts;
+    std::istringstream lines(testing::ReadWhole(out));
+    for (std::string line; std::getline(lines, line);)
+      counts.push_back(nlohmann::json::parse(line)["objects"].size());
+    return counts;
+  };
+  const std::vector<size_t> defaults = objects("");
+  ASSERT_EQ(defaults.size(), 3u);
+  EXPECT_NE(objects("--second-fit-px 0"), defaults);
+  EXPECT_NE(objects("--interior-test off"), defaults);
+  EXPECT_EQ(objects("--second-fit-px 4 --interior-test on"), defaults);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --interior-test maybe").exit_status, 2);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --second-fit-px -1").exit_status, 2);
 }
 
 // CONTRACT: OpenCV stereo_calib's intrinsics.yml + extrinsics.yml, given
