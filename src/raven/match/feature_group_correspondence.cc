@@ -68,10 +68,13 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
   int max_shift = room;
   if (options.max_disparity_px >= 0) max_shift = std::min(max_shift, options.max_disparity_px);
   if (max_shift < options.min_disparity_px) return result;  // kNoRoom
-  // The search band needs only reach as far as the largest shift.
-  const int search_width = window.width + max_shift;
+  // The search band needs only reach from the smallest shift to the
+  // largest (CorrespondNear searches a few pixels about a disparity that may
+  // be large): its sample j is left column window.x + first + j.
+  const int first = options.min_disparity_px;
+  const int search_width = window.width + max_shift - first;
   HorizontalColourBand(right, window, workspace.window_band);
-  const cv::Rect search(window.x, window.y, search_width, window.height);
+  const cv::Rect search(window.x + first, window.y, search_width, window.height);
   if (left_from_aligned != nullptr)
     HorizontalColourBandMapped(left, search, *left_from_aligned, workspace.search_band);
   else
@@ -79,15 +82,15 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
   if (options.colour_balance) ApplyGains(workspace.search_band, balance);
 
   ColourCrossOptions cross;
-  cross.min_shift = options.min_disparity_px;
-  cross.max_shift = max_shift;
+  cross.min_shift = 0;
+  cross.max_shift = max_shift - first;
   cross.min_overlap = window.width;  // the whole window band must overlap
   cross.subpixel = options.subpixel;
   const ColourCrossResult r =
       ColourCrossOptimize(workspace.window_band, workspace.search_band, cross, workspace.cross);
   if (!r.valid) return result;
-  result.disparity_whole_px = r.shift;
-  result.disparity_px = r.shift_subpx;
+  result.disparity_whole_px = r.shift + first;
+  result.disparity_px = r.shift_subpx + first;
   result.error = r.error;
   result.uniqueness_ratio = r.uniqueness_ratio;
   result.sharpness = r.sharpness;
