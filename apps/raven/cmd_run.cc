@@ -205,7 +205,7 @@ Command AddRunCommand(CLI::App& root) {
                   "--fit-windows: a zoom window at least this many pixels on each side is fitted "
                   "a second time, from its most conspicuous colour unlike the first fit's (a sign "
                   "beside a dark shadow that won the first seed), and both fits are ranged "
-                  "(default 4; 0: off; on the raven drives confidence 0.955 against 0.939 off, "
+                  "(default 4; 0: off; on the raven drives confidence 0.948 against 0.934 off, "
                   "at about 1.15x the time)")
       ->check(CLI::Range(0, 100000));
   app->add_option("--merge", flags->merge,

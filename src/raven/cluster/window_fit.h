@@ -119,12 +119,12 @@ struct WindowFitOptions {
   // farther than `tolerance` from the first fit's reference, in the first
   // search region only (no growth), and both fits are kept. 0: off.
   // Measured on the `raven` drives (seeds 1-3, 160x120, calibrated rig;
-  // confidence, median |w| / |h| errors, phantoms per frame, pipeline time):
-  // off 0.939, 11.8 % / 15.8 %, 0.41, 1.24 ms; 4 px 0.955 (crosswalk 0.86 ->
-  // 0.93), 10.9 % / 14.4 %, 0.43, 1.42 ms; 6 px 0.951, 11.0 % / 15.1 %, 0.42.
-  // With growth as in step 5: 0.956 but 0.51 phantoms. On the `hd` drive
-  // (4 px): crosswalk 0.79 -> 0.97, merge-left 0.94 -> 0.97, x error p95
-  // 2.93 -> 2.57 %, 13.7 -> 16.1 ms.
+  // confidence averaged per target, median |w| / |h| errors, phantoms per
+  // frame, pipeline time): off 0.934, 11.8 % / 15.8 %, 0.41, 1.24 ms; 4 px
+  // 0.948 (crosswalk 0.86 -> 0.93), 10.9 % / 14.4 %, 0.43, 1.42 ms; 6 px
+  // 0.943, 11.0 % / 15.1 %, 0.42. With growth as in step 5 (5 px): 0.949
+  // but 0.51 phantoms. On the `hd` drive (4 px): crosswalk 0.79 -> 0.97,
+  // merge-left 0.94 -> 0.97, x error p95 2.93 -> 2.57 %, 13.7 -> 16.1 ms.
   int second_fit_min_px = 4;
   // Step 6 (with features): edge band and densities as in
   // HistogramZoomOptions (the pipeline copies the zoom's).

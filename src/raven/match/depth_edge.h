@@ -68,10 +68,11 @@ struct DepthEdgeOptions {
   int search_px = 3;
   // The interior test (windows at least min_width_px wide): on by default.
   // Measured on the `raven` drives (seeds 1-3, the calibrated rig, second
-  // colour fits on; phantoms per frame, confidence of detection): off 0.43,
-  // 0.955; a quarter cut 0.39, 0.955; a third 0.34, 0.946 (yield and the
-  // vehicle lose frames); a sixth 0.41, 0.955. The hd drive: phantoms 4.58
-  // -> 3.30, every target's confidence and error the same.
+  // colour fits on; phantoms per frame, confidence of detection averaged
+  // per target): off 0.43, 0.948; a quarter cut 0.39, 0.948; a third 0.34,
+  // 0.941 (yield and the vehicle lose frames); a sixth 0.41, 0.948. The hd
+  // drive: phantoms 4.58 -> 3.30, every target's confidence and error the
+  // same.
   bool interior_test = true;
   double interior_cut = 0.25;  // of the window's width, each side: (0, 0.5)
   std::string Check() const;
