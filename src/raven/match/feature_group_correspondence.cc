@@ -44,6 +44,12 @@ const char* CorrespondenceStatusName(CorrespondenceStatus status) {
   return "unknown";
 }
 
+CorrespondenceStatus JudgeMatch(double error, double uniqueness_ratio, const CorrespondenceOptions& options) {
+  if (error > options.max_error) return CorrespondenceStatus::kErrorTooHigh;
+  if (uniqueness_ratio > options.max_uniqueness_ratio) return CorrespondenceStatus::kAmbiguous;
+  return CorrespondenceStatus::kAccepted;
+}
+
 ColourBalance EstimateColourBalance(const cv::Mat& left, const cv::Mat& right) {
   CheckImages(left, right);
   const cv::Scalar ml = cv::mean(left), mr = cv::mean(right);
@@ -94,13 +100,7 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
   result.error = r.error;
   result.uniqueness_ratio = r.uniqueness_ratio;
   result.sharpness = r.sharpness;
-  if (r.error > options.max_error) {
-    result.status = CorrespondenceStatus::kErrorTooHigh;
-  } else if (r.uniqueness_ratio > options.max_uniqueness_ratio) {
-    result.status = CorrespondenceStatus::kAmbiguous;
-  } else {
-    result.status = CorrespondenceStatus::kAccepted;
-  }
+  result.status = JudgeMatch(r.error, r.uniqueness_ratio, options);
   return result;
 }
 

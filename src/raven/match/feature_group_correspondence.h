@@ -54,6 +54,10 @@ enum class CorrespondenceStatus {
 };
 const char* CorrespondenceStatusName(CorrespondenceStatus status);
 
+// The verdict on a match with this error and best/rival ratio: too high an
+// error (3.6), else ambiguous (the uniqueness test), else accepted.
+CorrespondenceStatus JudgeMatch(double error, double uniqueness_ratio, const CorrespondenceOptions& options);
+
 struct WindowCorrespondence {
   CorrespondenceStatus status = CorrespondenceStatus::kNoRoom;
   double disparity_px = 0;     // subpixel shift: left column = right column + disparity

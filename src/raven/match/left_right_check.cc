@@ -57,12 +57,7 @@ WindowCorrespondence CorrespondBack(const cv::Mat& left, const cv::Mat& right, c
   result.error = r.error;
   result.uniqueness_ratio = r.uniqueness_ratio;
   result.sharpness = r.sharpness;
-  if (r.error > correspondence.max_error)
-    result.status = CorrespondenceStatus::kErrorTooHigh;
-  else if (r.uniqueness_ratio > correspondence.max_uniqueness_ratio)
-    result.status = CorrespondenceStatus::kAmbiguous;
-  else
-    result.status = CorrespondenceStatus::kAccepted;
+  result.status = JudgeMatch(r.error, r.uniqueness_ratio, correspondence);
   return result;
 }
 
