@@ -45,6 +45,7 @@ struct RunFlags {
   std::string fit_windows = RavenPipelineOptions{}.fit_windows ? "on" : "off";
   double fit_tolerance = RavenPipelineOptions{}.window_fit.tolerance;
   int second_fit_px = RavenPipelineOptions{}.window_fit.second_fit_min_px;
+  double hybrid_extension = RavenPipelineOptions{}.window_fit.max_hybrid_extension;
   std::string merge = "none";
   std::string subpixel = "interpolated";
   bool fuse = false;
@@ -208,6 +209,13 @@ Command AddRunCommand(CLI::App& root) {
                   "(default 4; 0: off; on the raven drives confidence 0.948 against 0.934 off, "
                   "at about 1.15x the time)")
       ->check(CLI::Range(0, 100000));
+  app->add_option("--hybrid-extension", flags->hybrid_extension,
+                  "--fit-windows: when the hybrid region (a sign's figure joining its face) "
+                  "reaches past the face's own region on a side by more than this fraction of the "
+                  "face's size, the face's box is ranged beside it (a leak into a dark facade "
+                  "window behind a sign; default 0.25, < 0: off; hd yield confidence 0.97 "
+                  "against 0.90 off)")
+      ->check(CLI::Range(-1.0, 16.0));
   app->add_option("--merge", flags->merge,
                   "Overlapping zoom windows: union (3.5) | keep-largest (4.5.1) | none (default: on the raven drive confidence 0.05 union, 0.17 keep-largest, 0.32 none)")
       ->check(CLI::IsMember({"union", "keep-largest", "none"}));
@@ -402,6 +410,7 @@ Command AddRunCommand(CLI::App& root) {
     options.fit_windows = f.fit_windows == "on";
     options.window_fit.tolerance = f.fit_tolerance;
     options.window_fit.second_fit_min_px = f.second_fit_px;
+    options.window_fit.max_hybrid_extension = f.hybrid_extension;
     if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);

@@ -122,6 +122,8 @@ std::string WindowFitOptions::Check() const {
     return "min_seed_contrast: must be in [0, 450]";
   if (!(std::isfinite(foreground_contrast) && foreground_contrast > 0 && foreground_contrast <= 450))
     return "foreground_contrast: must be in (0, 450]";
+  if (!(std::isfinite(max_hybrid_extension) && max_hybrid_extension <= 16))
+    return "max_hybrid_extension: must be finite and <= 16 (< 0: no bound)";
   if (min_region_px < 1) return "min_region_px: must be >= 1";
   if (second_fit_min_px < 0) return "second_fit_min_px: must be >= 0";
   if (edge_band_px < 1) return "edge_band_px: must be >= 1";
@@ -386,7 +388,20 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
     }
     if (o.join_foreground) {
       const Region hybrid = fill.template operator()<true>(plain);
+      // How far the hybrid box reaches past the plain one, against the bound.
+      const auto beyond_extension = [&] {
+        if (o.max_hybrid_extension < 0) return false;
+        const int w = plain.x1 - plain.x0 + 1, h = plain.y1 - plain.y0 + 1;
+        const int lx = std::max(1, static_cast<int>(o.max_hybrid_extension * w));
+        const int ly = std::max(1, static_cast<int>(o.max_hybrid_extension * h));
+        return plain.x0 - hybrid.x0 > lx || hybrid.x1 - plain.x1 > lx || plain.y0 - hybrid.y0 > ly ||
+               hybrid.y1 - plain.y1 > ly;
+      };
       if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.Box(s))) {
+        if (beyond_extension() && plain.count >= o.min_region_px && edge_supported(plain.Box(s))) {
+          fit.face_alternative = true;
+          fit.face_rect = plain.Box(s);
+        }
         fit.region_px = hybrid.count;
         fit.status = WindowFitStatus::kFitted;
         fit.rect = hybrid.Box(s);

@@ -30,8 +30,9 @@
 //     too) whose region is kept when it passes steps 5 and 6, else plain
 //     (the plain fill is run first: when it reaches S's border, so does the
 //     hybrid one, which then need not run; else the hybrid region is grown
-//     from the plain one's rejected rim, not filled again). In the plain
-//     fill a pixel joins
+//     from the plain one's rejected rim, not filled again). A hybrid
+//     region reaching far past the plain one keeps the plain region's box
+//     beside it (max_hybrid_extension). In the plain fill a pixel joins
 //     when its colour is within tolerance of the reference colour (the mean
 //     of the seed's 3x3 neighbours within tolerance of the seed, so that
 //     sensor noise does not pick the reference and a small object's rim
@@ -110,6 +111,27 @@ struct WindowFitOptions {
   // width / height errors 12 % / 17 % -> 6 % / 8 %.
   bool join_foreground = true;
   double foreground_contrast = 40.0;
+  // The hybrid region is meant for a figure inside its face, but it can
+  // also leak out of the face: a dark facade window touching a sign's corner
+  // is unlike every ring colour when the ring misses it, and the box then
+  // takes in the facade and is ranged at it. When the hybrid box reaches
+  // past the plain region's box on some side by more than this fraction of
+  // the plain box's size along that axis (at least one pixel), the plain
+  // region's box is kept beside it (WindowFit::face_rect) and both are
+  // corresponded: the stereo match, not the colours, tells a face's rim or
+  // a vehicle's windows from what lies behind. < 0: off. Measured (seeds
+  // 1-3 at 160x120 with each seed's calibrated rig, confidence per target;
+  // and `raven demo --scenario hd`): hd yield 0.90 -> 0.97 (frames 5 and 14
+  // were such leaks), the other hd targets and the x, y, z errors unchanged
+  // (p95 2.57 / 1.24 / 2.36 -> 2.56 / 1.16 / 2.40 %), hd phantoms 3.30 ->
+  // 3.32; 160x120 0.948 -> 0.952 (do-not-enter 0.98 -> 1.00, vehicle 0.99
+  // -> 1.00), phantoms 0.39 either way, |w| / |h| 10.9 / 14.4 -> 11.0 /
+  // 14.4 %. The same from 0.1 to 0.5 (a small reach leaves the two boxes
+  // near-duplicates, and one is dropped); 1.0: hd yield 0.94. Replacing the
+  // hybrid box by the plain one instead gave hd yield 1.00 but x p95 3.35 %
+  // and height error 7.4 -> 13.9 % (an SUV's roof and windows lie past its
+  // body colour), and 160x120 |w| / |h| 17.0 / 20.2 %.
+  double max_hybrid_extension = 0.25;
   // Smallest region, pixels.
   int min_region_px = 4;
   // Beyond step 3: a zoom window both of whose sides are at least this many
@@ -149,6 +171,11 @@ struct WindowFit {
   int region_px = 0;             // pixels in the colour region (kUnbounded: up to where the fill stopped)
   double seed_contrast = 0;      // the seed's distance to the nearest background colour
   cv::Vec3b reference{0, 0, 0};  // the fill's reference colour (BGR; when a seed was taken)
+  // kFitted with the hybrid region, which reached past the plain one by
+  // more than max_hybrid_extension: the plain region's box (which passed
+  // steps 5 and 6 too), to be corresponded beside `rect`.
+  bool face_alternative = false;
+  cv::Rect face_rect;
 };
 
 struct WindowFitWorkspace {

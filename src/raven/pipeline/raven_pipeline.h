@@ -163,7 +163,7 @@ class RavenPipeline final : public FramePipeline {
   std::vector<cv::Rect> zoom_rects_;  // the zoom's windows, fitted when fit_windows
   std::vector<cv::Rect> zoom_windows_;  // the zoom's windows as it made them
   std::vector<WindowFit> fits_;
-  std::vector<cv::Rect> second_rects_;  // second fits (window_fit.h step 7)
+  std::vector<cv::Rect> second_rects_;  // second fits (window_fit.h step 7) and face boxes
   std::vector<int> second_of_;          // their zoom windows' indices
   WindowFitWorkspace fit_workspace_;
   std::vector<cv::Rect> window_rects_;

@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <cmath>
 #include <random>
 #include <vector>
 
@@ -236,6 +237,60 @@ TEST(WindowFit, TheHybridRegionReachesEveryPieceOfAFaceThroughItsFigure) {
   EXPECT_EQ(again.region_px, f.region_px);
 }
 
+TEST(WindowFit, AHybridRegionLeakingOutOfTheFaceKeepsTheFacesBoxBeside) {
+  // A red face on clutter, and above it, touching its top edge, a dark blue
+  // patch (a facade window behind a sign) that S's border misses: unlike
+  // every ring colour, it joins the hybrid region, whose box then reaches
+  // 12 px past the face's 12 px (more than a quarter): the face's own box is
+  // kept beside it.
+  cv::Mat img = Clutter({80, 70}, 31);
+  const cv::Rect face(30, 20, 12, 12);
+  cv::rectangle(img, face, kSignRed, cv::FILLED);
+  cv::rectangle(img, cv::Rect(36, 8, 14, 12), cv::Scalar(100, 30, 20), cv::FILLED);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  WindowFit f = FitWindowToColourRegion(img, face, o, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, cv::Rect(30, 8, 20, 24));
+  EXPECT_TRUE(f.face_alternative);
+  EXPECT_EQ(f.face_rect, face);
+  // Off: the hybrid box alone, as before.
+  o.max_hybrid_extension = -1;
+  f = FitWindowToColourRegion(img, face, o, ws);
+  EXPECT_EQ(f.rect, cv::Rect(30, 8, 20, 24));
+  EXPECT_FALSE(f.face_alternative);
+  // A reach within the bound: a patch 3 px tall (a quarter of the face).
+  o = {};
+  cv::Mat low = Clutter({80, 70}, 31);
+  cv::rectangle(low, face, kSignRed, cv::FILLED);
+  cv::rectangle(low, cv::Rect(36, 17, 14, 3), cv::Scalar(100, 30, 20), cv::FILLED);
+  f = FitWindowToColourRegion(low, face, o, ws);
+  EXPECT_EQ(f.rect, cv::Rect(30, 17, 20, 15));
+  EXPECT_TRUE(f.face_alternative) << "8 px to the right is past 3";
+  o.max_hybrid_extension = 0.7;  // 8 px allowed: within
+  f = FitWindowToColourRegion(low, face, o, ws);
+  EXPECT_EQ(f.rect, cv::Rect(30, 17, 20, 15));
+  EXPECT_FALSE(f.face_alternative);
+}
+
+TEST(WindowFit, AFigureInsideItsFaceAddsNoFaceBox) {
+  // A red face with an ochre figure inside it (not cutting it; less
+  // conspicuous than the red, so the seed is on the face): the plain region
+  // is the face's red ring, whose box is the face's; the hybrid one adds the
+  // figure, inside that box: nothing reaches past it. (Had the figure won
+  // the seed, its box would be the plain one and kept beside the face's.)
+  cv::Mat img = Clutter({80, 70}, 32);
+  const cv::Rect face(30, 20, 14, 12);
+  cv::rectangle(img, face, kSignRed, cv::FILLED);
+  cv::rectangle(img, cv::Rect(34, 24, 6, 4), cv::Scalar(0, 160, 160), cv::FILLED);
+  WindowFitWorkspace ws;
+  const WindowFit f = FitWindowToColourRegion(img, face, {}, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, face);
+  EXPECT_EQ(f.region_px, face.area());
+  EXPECT_FALSE(f.face_alternative);
+}
+
 TEST(WindowFit, AllWindowsAreFittedInPlace) {
   cv::Mat img = Clutter({80, 60}, 9);
   const cv::Rect a(10, 10, 8, 8), b(50, 30, 10, 6);
@@ -329,6 +384,11 @@ TEST(WindowFit, BadInputsAndOptionsAreRefused) {
   o = {};
   o.foreground_contrast = -1;
   EXPECT_NE(o.Check().find("foreground_contrast"), std::string::npos);
+  o = {};
+  o.max_hybrid_extension = 17;
+  EXPECT_NE(o.Check().find("max_hybrid_extension"), std::string::npos);
+  o.max_hybrid_extension = std::nan("");
+  EXPECT_NE(o.Check().find("max_hybrid_extension"), std::string::npos);
   o = {};
   o.min_region_px = 0;
   EXPECT_NE(o.Check().find("min_region_px"), std::string::npos);
