@@ -636,7 +636,7 @@ void WarpLeftToAligned(const cv::Mat& left, const cv::Matx23d& left_from_aligned
 std::string RegistrarOptions::Check() const {
   if (const std::string e = estimate.Check(); !e.empty()) return "estimate." + e;
   if (!(min_confidence >= 0 && min_confidence <= 1)) return "min_confidence: must be in [0, 1]";
-  if (!(smoothing_gain > 0 && smoothing_gain <= 1)) return "smoothing_gain: must be in (0, 1]";
+  if (!(smoothing_floor > 0 && smoothing_floor <= 1)) return "smoothing_floor: must be in (0, 1]";
   if (!(reset_jump_px > 0)) return "reset_jump_px: must be > 0";
   if (estimate_every < 1) return "estimate_every: must be >= 1";
   return {};
@@ -650,6 +650,7 @@ Registrar::Registrar(const RegistrarOptions& options) : options_(options) {
 void Registrar::Reset() {
   state_ = RegistrationState{};
   since_estimate_ = 0;
+  confidence_sum_ = 0;
 }
 
 const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& right) {
@@ -677,6 +678,7 @@ const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& r
     state_.roll_deg = e.roll_deg;
     if (e.infinity_valid) state_.disparity_offset_px = e.infinity_disparity_px;
     state_.have_good = true;
+    confidence_sum_ = e.confidence;
     return state_;
   }
   // Compare in pixels at the outer columns, where a roll change shows most.
@@ -684,7 +686,14 @@ const RegistrationState& Registrar::Update(const cv::Mat& left, const cv::Mat& r
   const double jump =
       std::abs(e.shift_px - state_.shift_px) +
       std::abs(std::tan(e.roll_deg * kDegToRad) - std::tan(state_.roll_deg * kDegToRad)) * half;
-  const double gain = jump > options_.reset_jump_px ? 1.0 : options_.smoothing_gain * e.confidence;
+  // The running confidence-weighted mean (or a reset: the rig was knocked).
+  double gain = 1.0;
+  if (jump > options_.reset_jump_px) {
+    confidence_sum_ = e.confidence;
+  } else {
+    confidence_sum_ += e.confidence;
+    gain = std::max(e.confidence / confidence_sum_, options_.smoothing_floor * e.confidence);
+  }
   state_.shift_px += gain * (e.shift_px - state_.shift_px);
   state_.roll_deg += gain * (e.roll_deg - state_.roll_deg);
   // The far background changes with the view: smoothed more slowly.

@@ -231,12 +231,19 @@ struct RegistrarOptions {
   // Estimates below this confidence are not applied: the correction holds
   // its last good value (initially none: shift 0, roll 0).
   double min_confidence = 0.3;
-  // Exponential smoothing of good estimates over frames: the applied
-  // correction moves by smoothing_gain * confidence of the way to each new
-  // estimate (1: no smoothing, use each frame's own estimate). Misalignment
-  // drifts slowly against the per-frame noise of the estimate; 0.5 halves
-  // the noise at a lag of about two frames.
-  double smoothing_gain = 0.5;
+  // Smoothing of good estimates over frames. A rig's misalignment is nearly
+  // constant over a drive against the per-frame scatter of the estimate, so
+  // the applied correction is the confidence-weighted mean of the good
+  // estimates since the last reset: each new one moves it by confidence /
+  // (the sum of the confidences so far) of the way, but never by less than
+  // smoothing_floor * confidence, so that a slow drift is still followed
+  // (0.1: over about ten frames). 1: no smoothing, each frame's own
+  // estimate. Measured over 8 misaligned rigs x 20 frames of the raven drive
+  // (the correction from the seventh frame on, 112 frames): roll error rms
+  // 0.028 deg, 98 frames within 0.05, the worst 0.063; the exponential
+  // smoothing used before (half the way times the confidence) gave 0.032,
+  // 93 and 0.086; a floor of 0.05 0.028, 98, 0.062; 0.2 0.030, 94, 0.071.
+  double smoothing_floor = 0.1;
   // A good estimate further than this from the applied correction (pixels
   // at the image's outer columns) resets the smoothing: the rig was knocked.
   double reset_jump_px = 3.0;
@@ -277,6 +284,7 @@ class Registrar {
   RegistrationWorkspace workspace_;
   RegistrationState state_;
   int since_estimate_ = 0;  // frames since the last estimate
+  double confidence_sum_ = 0;  // of the good estimates averaged since the last reset
 };
 
 }  // namespace raven

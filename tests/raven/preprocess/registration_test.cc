@@ -282,7 +282,7 @@ TEST(Registration, RejectsBadInput) {
 
 TEST(Registrar, HoldsLastGoodValueThroughTexturelessFrames) {
   RegistrarOptions o;
-  o.smoothing_gain = 1.0;
+  o.smoothing_floor = 1.0;
   Registrar reg(o);
   const auto pair = RavenPair(2.0, 0.5, 20);
   const RegistrationState& s1 = reg.Update(pair.left, pair.right);
@@ -299,7 +299,6 @@ TEST(Registrar, HoldsLastGoodValueThroughTexturelessFrames) {
 
 TEST(Registrar, SmoothsTowardsNewEstimatesAndResetsOnAJump) {
   RegistrarOptions o;
-  o.smoothing_gain = 0.5;
   o.reset_jump_px = 3.0;
   Registrar reg(o);
   const auto a = RavenPair(1.0, 0.0, 20);
@@ -376,9 +375,14 @@ TEST(Registrar, RegistrarOverADrive) {
     std::printf("rig %.1f px %.1f deg: after %d frames shift error %.3f px, roll error %.3f deg\n",
                 shift, roll, frames, reg.state().shift_px - shift, reg.state().roll_deg - roll);
     EXPECT_NEAR(reg.state().shift_px, shift, 0.25) << shift << " " << roll;
-    // Measured 0.007-0.053 deg over the four rigs after 12 frames (the
-    // Registrar tracking from the second frame on).
-    EXPECT_NEAR(reg.state().roll_deg, roll, kSanitized ? 0.1 : 0.06) << shift << " " << roll;
+    // Measured 0.018-0.059 deg over the four rigs after 12 frames (the
+    // Registrar tracking from the second frame on, its correction the
+    // running mean of the frames' estimates). What is left is the scene's
+    // bias, not scatter: about +0.02 deg from the fisheye lens on every rig,
+    // +0.06 on the 10 px rig's view. (The exponential smoothing before gave
+    // 0.007-0.053 at this frame, fluctuating by +-0.02 about the same bias
+    // from frame to frame.)
+    EXPECT_NEAR(reg.state().roll_deg, roll, kSanitized ? 0.1 : 0.07) << shift << " " << roll;
   }
 }
 
