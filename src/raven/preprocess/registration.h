@@ -237,12 +237,13 @@ struct RegistrarOptions {
   // estimates since the last reset: each new one moves it by confidence /
   // (the sum of the confidences so far) of the way, but never by less than
   // smoothing_floor * confidence, so that a slow drift is still followed
-  // (0.1: over about ten frames). 1: no smoothing, each frame's own
-  // estimate. Measured over 8 misaligned rigs x 20 frames of the raven drive
-  // (the correction from the seventh frame on, 112 frames): roll error rms
-  // 0.028 deg, 98 frames within 0.05, the worst 0.063; the exponential
-  // smoothing used before (half the way times the confidence) gave 0.032,
-  // 93 and 0.086; a floor of 0.05 0.028, 98, 0.062; 0.2 0.030, 94, 0.071.
+  // (0.1: over about ten frames). 1: each estimate moves it by its own
+  // confidence of the way (next to no smoothing). Measured over 8 misaligned
+  // rigs x 20 frames of the raven drive (the correction from the seventh
+  // frame on, 112 frames): roll error rms 0.028 deg, 98 frames within 0.05,
+  // the worst 0.062; the exponential smoothing used before (half the way
+  // times the confidence) gave 0.032, 93 and 0.086; a floor of 0.05 0.028,
+  // 98, 0.062; 0.2 0.029, 95, 0.068; 1 0.038, 86, 0.110.
   double smoothing_floor = 0.1;
   // A good estimate further than this from the applied correction (pixels
   // at the image's outer columns) resets the smoothing: the rig was knocked.
