@@ -213,7 +213,7 @@ Command AddRunCommand(CLI::App& root) {
                   "--fit-windows: when the hybrid region (a sign's figure joining its face) "
                   "reaches past the face's own region on a side by more than this fraction of the "
                   "face's size, the face's box is ranged beside it (a leak into a dark facade "
-                  "window behind a sign; default 0.25, < 0: off; hd yield confidence 0.97 "
+                  "window behind a sign; default 0.25, < 0: off; hd yield confidence 1.00 "
                   "against 0.90 off)")
       ->check(CLI::Range(-1.0, 16.0));
   app->add_option("--merge", flags->merge,

@@ -470,6 +470,10 @@ void FitSecondColourRegions(const cv::Mat& image, std::span<const cv::Rect> wind
     if (second.status != WindowFitStatus::kFitted) continue;
     second_windows.push_back(second.rect);
     second_of.push_back(static_cast<int>(i));
+    if (second.face_alternative) {
+      second_windows.push_back(second.face_rect);
+      second_of.push_back(static_cast<int>(i));
+    }
   }
 }
 

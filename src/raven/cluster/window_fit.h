@@ -119,18 +119,20 @@ struct WindowFitOptions {
   // the plain box's size along that axis (at least one pixel), the plain
   // region's box is kept beside it (WindowFit::face_rect) and both are
   // corresponded: the stereo match, not the colours, tells a face's rim or
-  // a vehicle's windows from what lies behind. < 0: off. Measured (seeds
-  // 1-3 at 160x120 with each seed's calibrated rig, confidence per target;
-  // and `raven demo --scenario hd`): hd yield 0.90 -> 0.97 (frames 5 and 14
-  // were such leaks), the other hd targets and the x, y, z errors unchanged
-  // (p95 2.57 / 1.24 / 2.36 -> 2.56 / 1.16 / 2.40 %), hd phantoms 3.30 ->
-  // 3.32; 160x120 0.948 -> 0.952 (do-not-enter 0.98 -> 1.00, vehicle 0.99
-  // -> 1.00), phantoms 0.39 either way, |w| / |h| 10.9 / 14.4 -> 11.0 /
-  // 14.4 %. The same from 0.1 to 0.5 (a small reach leaves the two boxes
-  // near-duplicates, and one is dropped); 1.0: hd yield 0.94. Replacing the
-  // hybrid box by the plain one instead gave hd yield 1.00 but x p95 3.35 %
-  // and height error 7.4 -> 13.9 % (an SUV's roof and windows lie past its
-  // body colour), and 160x120 |w| / |h| 17.0 / 20.2 %.
+  // a vehicle's windows from what lies behind. First and second fits alike.
+  // < 0: off. Measured (seeds 1-3 at 160x120 with each seed's calibrated
+  // rig, confidence per target; and `raven demo --scenario hd`), off -> on:
+  // hd yield 0.90 -> 1.00 (frames 5 and 14 were such leaks), the other hd
+  // targets unchanged, x / y / z p95 2.57 / 1.24 / 2.36 -> 2.56 / 1.15 /
+  // 2.40 %, hd phantoms 3.30 either way; 160x120 0.948 -> 0.956 (yield 0.86
+  // -> 0.88, do-not-enter 0.98 -> 1.00, vehicle 0.99 -> 1.00), phantoms
+  // 0.39 and |w| / |h| 11.0 / 14.7 % either way. For first fits only: hd
+  // yield 0.97, 160x120 0.952. The same from 0.1 to 0.5 (a small reach
+  // leaves the two boxes near-duplicates, and one is dropped); 1.0: hd
+  // yield 0.94. Replacing the hybrid box by the plain one instead gave hd
+  // yield 1.00 but x p95 3.35 % and height error 7.4 -> 13.9 % (an SUV's
+  // roof and windows lie past its body colour), and 160x120 |w| / |h|
+  // 17.0 / 20.2 %.
   double max_hybrid_extension = 0.25;
   // Smallest region, pixels.
   int min_region_px = 4;
@@ -216,7 +218,8 @@ void FitWindowsToColourRegions(const cv::Mat& image, std::span<cv::Rect> windows
 // whose first fit `fits[i]` (FitWindowsToColourRegions) is kFitted and
 // whose sides are both at least options.second_fit_min_px: each kFitted
 // second fit's rect is appended to `second_windows` (cleared first) and its
-// window's index to `second_of`. Nothing when second_fit_min_px is 0.
+// window's index to `second_of`, followed by its face box when it has one
+// (WindowFit::face_alternative). Nothing when second_fit_min_px is 0.
 // Allocation-free once the vectors have capacity.
 void FitSecondColourRegions(const cv::Mat& image, std::span<const cv::Rect> windows,
                              std::span<const WindowFit> fits, const WindowFitOptions& options,

@@ -144,7 +144,8 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
     const FeatureIntegral* edge_features = options_.fit_edge_test ? &zoom_workspace_.integral : nullptr;
     FitWindowsToColourRegions(*right_used_, zoom_rects_, options_.window_fit, fits_, fit_workspace_,
                               edge_features);
-    // Large windows' second colour regions go on beside the first fits.
+    // Large windows' second colour regions go on beside the first fits
+    // (with their face boxes, as below).
     FitSecondColourRegions(*right_used_, zoom_windows_, fits_, options_.window_fit, second_rects_,
                            second_of_, fit_workspace_, edge_features);
     // So do the face boxes of first fits whose hybrid region reached far

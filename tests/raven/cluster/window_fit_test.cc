@@ -347,6 +347,38 @@ TEST(WindowFit, AWindowOnTwoColourRegionsGetsASecondFitOnTheOtherOne) {
   EXPECT_TRUE(second_of.empty());
 }
 
+TEST(WindowFit, ASecondFitsLeakingHybridRegionKeepsItsFaceBoxToo) {
+  // As above, with a dark blue patch (unlike the clutter, less conspicuous
+  // than either square) touching the yellow square from below: the second
+  // fit's hybrid region takes it in, reaching 10 px past the yellow face, so
+  // the face's own box follows the hybrid box in the second windows.
+  cv::Mat img = Clutter({90, 70}, 5);
+  const cv::Rect red(30, 26, 7, 7), yellow(40, 27, 6, 6);
+  cv::rectangle(img, red, cv::Scalar(200, 30, 220), cv::FILLED);
+  cv::rectangle(img, yellow, cv::Scalar(0, 210, 230), cv::FILLED);
+  cv::rectangle(img, cv::Rect(40, 33, 10, 10), cv::Scalar(100, 30, 20), cv::FILLED);
+  const std::vector<cv::Rect> zoom = {cv::Rect(28, 24, 20, 12)};
+  std::vector<cv::Rect> fitted = zoom;
+  std::vector<WindowFit> fits;
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  FitWindowsToColourRegions(img, fitted, o, fits, ws);
+  ASSERT_EQ(fits[0].status, WindowFitStatus::kFitted);
+  EXPECT_EQ(fits[0].rect, red);
+  EXPECT_FALSE(fits[0].face_alternative);
+  std::vector<cv::Rect> seconds;
+  std::vector<int> second_of;
+  FitSecondColourRegions(img, zoom, fits, o, seconds, second_of, ws);
+  ASSERT_EQ(seconds.size(), 2u);
+  EXPECT_EQ(seconds[0], cv::Rect(40, 27, 10, 16));
+  EXPECT_EQ(seconds[1], yellow);
+  EXPECT_EQ(second_of, (std::vector<int>{0, 0}));
+  o.max_hybrid_extension = -1;
+  FitSecondColourRegions(img, zoom, fits, o, seconds, second_of, ws);
+  ASSERT_EQ(seconds.size(), 1u);
+  EXPECT_EQ(seconds[0], cv::Rect(40, 27, 10, 16));
+}
+
 TEST(WindowFit, ASecondFitDoesNotGrowItsSearchRegion) {
   // The second colour region (a yellow bar) runs out of the window's
   // search region: a first fit would grow S (step 5); the second is
