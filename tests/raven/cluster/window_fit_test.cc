@@ -237,16 +237,25 @@ TEST(WindowFit, TheHybridRegionReachesEveryPieceOfAFaceThroughItsFigure) {
   EXPECT_EQ(again.region_px, f.region_px);
 }
 
+// A red face on clutter with a second patch of another colour (touching it,
+// or inside it).
+cv::Mat FaceWithPatch(uint32_t seed, const cv::Rect& face, const cv::Rect& patch, const cv::Scalar& colour) {
+  cv::Mat img = Clutter({80, 70}, seed);
+  cv::rectangle(img, face, kSignRed, cv::FILLED);
+  cv::rectangle(img, patch, colour, cv::FILLED);
+  return img;
+}
+
+const cv::Scalar kDarkBlue(100, 30, 20);
+
 TEST(WindowFit, AHybridRegionLeakingOutOfTheFaceKeepsTheFacesBoxBeside) {
   // A red face on clutter, and above it, touching its top edge, a dark blue
   // patch (a facade window behind a sign) that S's border misses: unlike
   // every ring colour, it joins the hybrid region, whose box then reaches
   // 12 px past the face's 12 px (more than a quarter): the face's own box is
   // kept beside it.
-  cv::Mat img = Clutter({80, 70}, 31);
   const cv::Rect face(30, 20, 12, 12);
-  cv::rectangle(img, face, kSignRed, cv::FILLED);
-  cv::rectangle(img, cv::Rect(36, 8, 14, 12), cv::Scalar(100, 30, 20), cv::FILLED);
+  const cv::Mat img = FaceWithPatch(31, face, cv::Rect(36, 8, 14, 12), kDarkBlue);
   WindowFitWorkspace ws;
   WindowFitOptions o;
   WindowFit f = FitWindowToColourRegion(img, face, o, ws);
@@ -261,9 +270,7 @@ TEST(WindowFit, AHybridRegionLeakingOutOfTheFaceKeepsTheFacesBoxBeside) {
   EXPECT_FALSE(f.face_alternative);
   // A reach within the bound: a patch 3 px tall (a quarter of the face).
   o = {};
-  cv::Mat low = Clutter({80, 70}, 31);
-  cv::rectangle(low, face, kSignRed, cv::FILLED);
-  cv::rectangle(low, cv::Rect(36, 17, 14, 3), cv::Scalar(100, 30, 20), cv::FILLED);
+  const cv::Mat low = FaceWithPatch(31, face, cv::Rect(36, 17, 14, 3), kDarkBlue);
   f = FitWindowToColourRegion(low, face, o, ws);
   EXPECT_EQ(f.rect, cv::Rect(30, 17, 20, 15));
   EXPECT_TRUE(f.face_alternative) << "8 px to the right is past 3";
@@ -279,10 +286,8 @@ TEST(WindowFit, AFigureInsideItsFaceAddsNoFaceBox) {
   // is the face's red ring, whose box is the face's; the hybrid one adds the
   // figure, inside that box: nothing reaches past it. (Had the figure won
   // the seed, its box would be the plain one and kept beside the face's.)
-  cv::Mat img = Clutter({80, 70}, 32);
   const cv::Rect face(30, 20, 14, 12);
-  cv::rectangle(img, face, kSignRed, cv::FILLED);
-  cv::rectangle(img, cv::Rect(34, 24, 6, 4), cv::Scalar(0, 160, 160), cv::FILLED);
+  const cv::Mat img = FaceWithPatch(32, face, cv::Rect(34, 24, 6, 4), cv::Scalar(0, 160, 160));
   WindowFitWorkspace ws;
   const WindowFit f = FitWindowToColourRegion(img, face, {}, ws);
   ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
@@ -356,7 +361,7 @@ TEST(WindowFit, ASecondFitsLeakingHybridRegionKeepsItsFaceBoxToo) {
   const cv::Rect red(30, 26, 7, 7), yellow(40, 27, 6, 6);
   cv::rectangle(img, red, cv::Scalar(200, 30, 220), cv::FILLED);
   cv::rectangle(img, yellow, cv::Scalar(0, 210, 230), cv::FILLED);
-  cv::rectangle(img, cv::Rect(40, 33, 10, 10), cv::Scalar(100, 30, 20), cv::FILLED);
+  cv::rectangle(img, cv::Rect(40, 33, 10, 10), kDarkBlue, cv::FILLED);
   const std::vector<cv::Rect> zoom = {cv::Rect(28, 24, 20, 12)};
   std::vector<cv::Rect> fitted = zoom;
   std::vector<WindowFit> fits;
