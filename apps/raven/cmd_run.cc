@@ -46,6 +46,7 @@ struct RunFlags {
   double fit_tolerance = RavenPipelineOptions{}.window_fit.tolerance;
   int second_fit_px = RavenPipelineOptions{}.window_fit.second_fit_min_px;
   double hybrid_extension = RavenPipelineOptions{}.window_fit.max_hybrid_extension;
+  double faint_fit = RavenPipelineOptions{}.window_fit.faint_tolerance_ratio;
   std::string merge = "none";
   std::string subpixel = "interpolated";
   bool fuse = false;
@@ -216,6 +217,14 @@ Command AddRunCommand(CLI::App& root) {
                   "window behind a sign; default 0.25, < 0: off; hd yield confidence 1.00 "
                   "against 0.90 off)")
       ->check(CLI::Range(-1.0, 16.0));
+  app->add_option("--faint-fit", flags->faint_fit,
+                  "--fit-windows: a window whose most conspicuous colour stands out from its "
+                  "surroundings by less than the fit tolerance / this ratio is also filled with "
+                  "this ratio x that contrast (a faint far sign, which the fill at the tolerance "
+                  "runs into its background), and that region's box is ranged beside the fit "
+                  "when it lies within 3 px of the window (default 0.6; 0: off; on the raven "
+                  "drives yield confidence 0.95 against 0.88 off, phantoms 0.43 against 0.39 a frame)")
+      ->check(CLI::Range(0.0, 0.99));
   app->add_option("--merge", flags->merge,
                   "Overlapping zoom windows: union (3.5) | keep-largest (4.5.1) | none (default: on the raven drive confidence 0.05 union, 0.17 keep-largest, 0.32 none)")
       ->check(CLI::IsMember({"union", "keep-largest", "none"}));
@@ -411,6 +420,7 @@ Command AddRunCommand(CLI::App& root) {
     options.window_fit.tolerance = f.fit_tolerance;
     options.window_fit.second_fit_min_px = f.second_fit_px;
     options.window_fit.max_hybrid_extension = f.hybrid_extension;
+    options.window_fit.faint_tolerance_ratio = f.faint_fit;
     if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);

@@ -124,6 +124,10 @@ std::string WindowFitOptions::Check() const {
     return "foreground_contrast: must be in (0, 450]";
   if (!(std::isfinite(max_hybrid_extension) && max_hybrid_extension <= 16))
     return "max_hybrid_extension: must be finite and <= 16 (< 0: no bound)";
+  if (!(std::isfinite(faint_tolerance_ratio) && faint_tolerance_ratio >= 0 && faint_tolerance_ratio < 1))
+    return "faint_tolerance_ratio: must be in [0, 1)";
+  if (faint_reach_px < 0) return "faint_reach_px: must be >= 0";
+  if (faint_min_side_px < 1) return "faint_min_side_px: must be >= 1";
   if (min_region_px < 1) return "min_region_px: must be >= 1";
   if (second_fit_min_px < 0) return "second_fit_min_px: must be >= 0";
   if (edge_band_px < 1) return "edge_band_px: must be >= 1";
@@ -156,6 +160,16 @@ void CheckFitInputs(const cv::Mat& image, const cv::Rect& window, const char* wh
       (window & cv::Rect(0, 0, image.cols, image.rows)) != window)
     throw std::invalid_argument(std::string(what) + ": window must be non-empty and inside the image");
 }
+
+// A colour region fitted at one tolerance (steps 4-6) in one search region.
+struct RegionFit {
+  WindowFitStatus status = WindowFitStatus::kTooSmall;  // kUnbounded: it reached S's border
+  cv::Rect rect;                                         // kFitted: the region's box
+  int region_px = 0;
+  cv::Vec3b reference{0, 0, 0};
+  bool face_alternative = false;
+  cv::Rect face_rect;
+};
 
 // Steps 2-6 (window_fit.h). unlike: seeds within the tolerance of this
 // colour are not taken (a second fit); max_growths: step 5's growths of S.
@@ -209,213 +223,260 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
       }
       return unfitted(WindowFitStatus::kLowContrast);
     }
-    // The reference colour: the mean of the seed's 3x3 neighbours (inside S)
-    // within tolerance of the seed - less noisy than the seed alone, and not
-    // pulled towards the background at a small object's rim.
-    Bgr ref;
-    {
-      const Bgr sc = At(image, seed.x, seed.y);
-      int n = 0, b = 0, g = 0, r = 0;
-      for (int y = std::max(s.y, seed.y - 1); y <= std::min(s.y + s.height - 1, seed.y + 1); ++y)
-        for (int x = std::max(s.x, seed.x - 1); x <= std::min(s.x + s.width - 1, seed.x + 1); ++x) {
-          const Bgr c = At(image, x, y);
-          if (Distance2(c, sc) > tolerance2) continue;
-          b += c.b;
-          g += c.g;
-          r += c.r;
-          ++n;
-        }
-      ref = {b / n, g / n, r / n};  // n >= 1: the seed itself
-    }
-    fit.reference = cv::Vec3b(static_cast<uint8_t>(ref.b), static_cast<uint8_t>(ref.g),
-                              static_cast<uint8_t>(ref.r));
-    // 4. Fixed-range fill from the seed (the seed itself always joins, even
-    // when the reference differs from it by more than the tolerance): the
-    // 4-connected region, filled span by span (below). Whether a pixel joins
-    // depends on its colour alone, so each pixel is tested once and its
-    // answer stamped.
-    const int foreground2 = static_cast<int>(std::floor(o.foreground_contrast * o.foreground_contrast));
-    struct Region {
-      int count = 0;
-      int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // bounding box, S-local, inclusive
-      bool touches = false;  // reached a border of S that is not the image's
-      cv::Rect Box(const cv::Rect& search) const {
-        return cv::Rect(x0 + search.x, y0 + search.y, x1 - x0 + 1, y1 - y0 + 1);
+    // Steps 4-6 with the fill tolerance tol2 (squared), in the search
+    // region s (this S, or a part of it holding the seed's 3x3 neighbours).
+    // bounded: a hybrid region reaching s's border fails too (kUnbounded)
+    // instead of leaving the plain one.
+    const auto fit_region = [&](const int tol2, const cv::Rect& s, const bool bounded) {
+      RegionFit out;
+      // The reference colour: the mean of the seed's 3x3 neighbours (inside S)
+      // within tolerance of the seed - less noisy than the seed alone, and not
+      // pulled towards the background at a small object's rim.
+      Bgr ref;
+      {
+        const Bgr sc = At(image, seed.x, seed.y);
+        int n = 0, b = 0, g = 0, r = 0;
+        for (int y = std::max(s.y, seed.y - 1); y <= std::min(s.y + s.height - 1, seed.y + 1); ++y)
+          for (int x = std::max(s.x, seed.x - 1); x <= std::min(s.x + s.width - 1, seed.x + 1); ++x) {
+            const Bgr c = At(image, x, y);
+            if (Distance2(c, sc) > tol2) continue;
+            b += c.b;
+            g += c.g;
+            r += c.r;
+            ++n;
+          }
+        ref = {b / n, g / n, r / n};  // n >= 1: the seed itself
       }
-    };
-    const int sw = s.width, sh = s.height;
-    const int pw = sw + 2;  // the stamp grid's row: S plus the frame
-    {
-      const size_t padded = static_cast<size_t>(pw) * (sh + 2);
-      if (ws.stamp.size() < padded) ws.stamp.resize(padded, 0);
-      // At most one push per run of joinable pixels in the rows above and
-      // below each filled span, and one per extension seed (below): fewer
-      // than 3 (area + 1).
-      const size_t stack_size = 3 * static_cast<size_t>(s.area()) + 3;
-      if (ws.stack.size() < stack_size) ws.stack.resize(stack_size);
-      if (ws.rejected.size() < static_cast<size_t>(s.area())) ws.rejected.resize(s.area());
-    }
-    if (ws.next_stamp > UINT32_MAX - 6) {  // after ~7e8 fits: start again
-      std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
-      ws.next_stamp = 1;
-    }
-    uint32_t* const stamp = ws.stamp.data();
-    uint32_t* const stack = ws.stack.data();
-    const uint8_t* const origin = image.ptr<uint8_t>(s.y) + 3 * s.x;
-    const size_t step = image.step[0];
-    // S's borders that are not the image's: reaching one means the region
-    // may go on beyond S (an image border bounds the object as well as S
-    // would). The fill stops there: the answer is a larger S or none.
-    const int stop_x0 = s.x > 0 ? 0 : -1, stop_y0 = s.y > 0 ? 0 : -1;
-    const int stop_x1 = s.x + sw < image.cols ? sw - 1 : -1;
-    const int stop_y1 = s.y + sh < image.rows ? sh - 1 : -1;
-    // The plain fill's stamps, which the hybrid extension reads.
-    const uint32_t plain_joined = ws.next_stamp, plain_rejected = ws.next_stamp + 2;
-    int rejected_count = 0;  // the plain fill's rejected pixels, in ws.rejected
-    // One span fill. kHybrid false: the plain fill from the seed. kHybrid
-    // true: the hybrid region, grown from the plain one (which it contains:
-    // its test is the plain test or another). Every pixel 4-adjacent to the
-    // plain region was tested by the plain fill (each span's ends and the
-    // rows above and below it), so the hybrid region is the plain region
-    // plus what its rejected pixels that join the hybrid fill reach: the
-    // plain region is not filled again.
-    const auto fill = [&]<bool kHybrid>(const Region& start) {
-      // A pixel is joined (in the region), joinable (tested, joins, waiting
-      // on the stack) or rejected (tested, does not join: never tested again).
-      const uint32_t joined = ws.next_stamp, joinable = ws.next_stamp + 1,
-                     rejected = ws.next_stamp + 2;
-      ws.next_stamp += 3;
-      for (int x = 0; x < pw; ++x) stamp[x] = stamp[(sh + 1) * pw + x] = rejected;
-      for (int y = 1; y <= sh; ++y) stamp[y * pw] = stamp[y * pw + sw + 1] = rejected;
-      int top = 0;
-      const auto joins = [&](const uint8_t* p, bool plain_tested) {
-        if (!plain_tested) {
-          const Bgr c{p[0], p[1], p[2]};
-          if (Distance2(c, ref) <= tolerance2) return true;
+      out.reference = cv::Vec3b(static_cast<uint8_t>(ref.b), static_cast<uint8_t>(ref.g),
+                                static_cast<uint8_t>(ref.r));
+      // 4. Fixed-range fill from the seed (the seed itself always joins, even
+      // when the reference differs from it by more than the tolerance): the
+      // 4-connected region, filled span by span (below). Whether a pixel joins
+      // depends on its colour alone, so each pixel is tested once and its
+      // answer stamped.
+      const int foreground2 = static_cast<int>(std::floor(o.foreground_contrast * o.foreground_contrast));
+      struct Region {
+        int count = 0;
+        int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // bounding box, S-local, inclusive
+        bool touches = false;  // reached a border of S that is not the image's
+        cv::Rect Box(const cv::Rect& search) const {
+          return cv::Rect(x0 + search.x, y0 + search.y, x1 - x0 + 1, y1 - y0 + 1);
         }
-        if constexpr (!kHybrid) return false;
-        // Hybrid fill: anything unlike every background colour joins too
-        // (a sign's figure inside its face).
-        return background.Nearest2(p) > static_cast<float>(foreground2);
       };
-      // Whether S-local (lx, ly) joins, from its stamp or by testing it (and
-      // stamping the answer). The frame is stamped, so only pixels inside S
-      // are read.
-      const auto can_join = [&](int lx, int ly) {
-        uint32_t& st = stamp[(ly + 1) * pw + lx + 1];
-        // One test for "stamped by this fill": joined, joinable and rejected
-        // are consecutive.
-        if (const uint32_t state = st - joined; state < 3) return state == 1;
-        bool plain_tested = false;
+      const int sw = s.width, sh = s.height;
+      const int pw = sw + 2;  // the stamp grid's row: S plus the frame
+      {
+        const size_t padded = static_cast<size_t>(pw) * (sh + 2);
+        if (ws.stamp.size() < padded) ws.stamp.resize(padded, 0);
+        // At most one push per run of joinable pixels in the rows above and
+        // below each filled span, and one per extension seed (below): fewer
+        // than 3 (area + 1).
+        const size_t stack_size = 3 * static_cast<size_t>(s.area()) + 3;
+        if (ws.stack.size() < stack_size) ws.stack.resize(stack_size);
+        if (ws.rejected.size() < static_cast<size_t>(s.area())) ws.rejected.resize(s.area());
+      }
+      if (ws.next_stamp > UINT32_MAX - 6) {  // after ~7e8 fits: start again
+        std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
+        ws.next_stamp = 1;
+      }
+      uint32_t* const stamp = ws.stamp.data();
+      uint32_t* const stack = ws.stack.data();
+      const uint8_t* const origin = image.ptr<uint8_t>(s.y) + 3 * s.x;
+      const size_t step = image.step[0];
+      // S's borders that are not the image's: reaching one means the region
+      // may go on beyond S (an image border bounds the object as well as S
+      // would). The fill stops there: the answer is a larger S or none.
+      const int stop_x0 = s.x > 0 ? 0 : -1, stop_y0 = s.y > 0 ? 0 : -1;
+      const int stop_x1 = s.x + sw < image.cols ? sw - 1 : -1;
+      const int stop_y1 = s.y + sh < image.rows ? sh - 1 : -1;
+      // The plain fill's stamps, which the hybrid extension reads.
+      const uint32_t plain_joined = ws.next_stamp, plain_rejected = ws.next_stamp + 2;
+      int rejected_count = 0;  // the plain fill's rejected pixels, in ws.rejected
+      // One span fill. kHybrid false: the plain fill from the seed. kHybrid
+      // true: the hybrid region, grown from the plain one (which it contains:
+      // its test is the plain test or another). Every pixel 4-adjacent to the
+      // plain region was tested by the plain fill (each span's ends and the
+      // rows above and below it), so the hybrid region is the plain region
+      // plus what its rejected pixels that join the hybrid fill reach: the
+      // plain region is not filled again.
+      const auto fill = [&]<bool kHybrid>(const Region& start) {
+        // A pixel is joined (in the region), joinable (tested, joins, waiting
+        // on the stack) or rejected (tested, does not join: never tested again).
+        const uint32_t joined = ws.next_stamp, joinable = ws.next_stamp + 1,
+                       rejected = ws.next_stamp + 2;
+        ws.next_stamp += 3;
+        for (int x = 0; x < pw; ++x) stamp[x] = stamp[(sh + 1) * pw + x] = rejected;
+        for (int y = 1; y <= sh; ++y) stamp[y * pw] = stamp[y * pw + sw + 1] = rejected;
+        int top = 0;
+        const auto joins = [&](const uint8_t* p, bool plain_tested) {
+          if (!plain_tested) {
+            const Bgr c{p[0], p[1], p[2]};
+            if (Distance2(c, ref) <= tol2) return true;
+          }
+          if constexpr (!kHybrid) return false;
+          // Hybrid fill: anything unlike every background colour joins too
+          // (a sign's figure inside its face).
+          return background.Nearest2(p) > static_cast<float>(foreground2);
+        };
+        // Whether S-local (lx, ly) joins, from its stamp or by testing it (and
+        // stamping the answer). The frame is stamped, so only pixels inside S
+        // are read.
+        const auto can_join = [&](int lx, int ly) {
+          uint32_t& st = stamp[(ly + 1) * pw + lx + 1];
+          // One test for "stamped by this fill": joined, joinable and rejected
+          // are consecutive.
+          if (const uint32_t state = st - joined; state < 3) return state == 1;
+          bool plain_tested = false;
+          if constexpr (kHybrid) {
+            if (st == plain_joined) return false;  // in the region already
+            plain_tested = st == plain_rejected;   // failed the plain test
+          }
+          const bool j = joins(origin + ly * step + 3 * lx, plain_tested);
+          st = j ? joinable : rejected;
+          if constexpr (!kHybrid)
+            if (!j) ws.rejected[rejected_count++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
+          return j;
+        };
+        Region region = start;
         if constexpr (kHybrid) {
-          if (st == plain_joined) return false;  // in the region already
-          plain_tested = st == plain_rejected;   // failed the plain test
+          for (int k = 0; k < rejected_count; ++k) {
+            const uint32_t packed = ws.rejected[k];
+            if (can_join(static_cast<int>(packed & 0xffffu), static_cast<int>(packed >> 16)))
+              stack[top++] = packed;
+          }
+        } else {
+          const int lx = seed.x - s.x, ly = seed.y - s.y;
+          stamp[(ly + 1) * pw + lx + 1] = joinable;
+          stack[top++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
         }
-        const bool j = joins(origin + ly * step + 3 * lx, plain_tested);
-        st = j ? joinable : rejected;
-        if constexpr (!kHybrid)
-          if (!j) ws.rejected[rejected_count++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
-        return j;
-      };
-      Region region = start;
-      if constexpr (kHybrid) {
-        for (int k = 0; k < rejected_count; ++k) {
-          const uint32_t packed = ws.rejected[k];
-          if (can_join(static_cast<int>(packed & 0xffffu), static_cast<int>(packed >> 16)))
-            stack[top++] = packed;
-        }
-      } else {
-        const int lx = seed.x - s.x, ly = seed.y - s.y;
-        stamp[(ly + 1) * pw + lx + 1] = joinable;
-        stack[top++] = static_cast<uint32_t>(ly) << 16 | static_cast<uint32_t>(lx);
-      }
-      // Span fill: a popped pixel's run along its row joins as one span, and
-      // the rows above and below are scanned along the span for new runs.
-      while (top > 0) {
-        const uint32_t packed = stack[--top];
-        const int x = static_cast<int>(packed & 0xffffu), y = static_cast<int>(packed >> 16);
-        uint32_t* const row = stamp + (y + 1) * pw + 1;
-        if (row[x] == joined) continue;  // filled by another span meanwhile
-        int xl = x, xr = x;
-        while (can_join(xl - 1, y)) --xl;
-        while (can_join(xr + 1, y)) ++xr;
-        for (int i = xl; i <= xr; ++i) row[i] = joined;
-        region.count += xr - xl + 1;
-        if (xl == stop_x0 || xr == stop_x1 || y == stop_y0 || y == stop_y1) {
-          region.touches = true;
-          break;
-        }
-        region.x0 = std::min(region.x0, xl);
-        region.x1 = std::max(region.x1, xr);
-        region.y0 = std::min(region.y0, y);
-        region.y1 = std::max(region.y1, y);
-        for (const int ny : {y - 1, y + 1}) {
-          bool in_run = false;
-          for (int i = xl; i <= xr; ++i) {
-            const bool j = can_join(i, ny);
-            if (j && !in_run) stack[top++] = static_cast<uint32_t>(ny) << 16 | static_cast<uint32_t>(i);
-            in_run = j;
+        // Span fill: a popped pixel's run along its row joins as one span, and
+        // the rows above and below are scanned along the span for new runs.
+        while (top > 0) {
+          const uint32_t packed = stack[--top];
+          const int x = static_cast<int>(packed & 0xffffu), y = static_cast<int>(packed >> 16);
+          uint32_t* const row = stamp + (y + 1) * pw + 1;
+          if (row[x] == joined) continue;  // filled by another span meanwhile
+          int xl = x, xr = x;
+          while (can_join(xl - 1, y)) --xl;
+          while (can_join(xr + 1, y)) ++xr;
+          for (int i = xl; i <= xr; ++i) row[i] = joined;
+          region.count += xr - xl + 1;
+          if (xl == stop_x0 || xr == stop_x1 || y == stop_y0 || y == stop_y1) {
+            region.touches = true;
+            break;
+          }
+          region.x0 = std::min(region.x0, xl);
+          region.x1 = std::max(region.x1, xr);
+          region.y0 = std::min(region.y0, y);
+          region.y1 = std::max(region.y1, y);
+          for (const int ny : {y - 1, y + 1}) {
+            bool in_run = false;
+            for (int i = xl; i <= xr; ++i) {
+              const bool j = can_join(i, ny);
+              if (j && !in_run) stack[top++] = static_cast<uint32_t>(ny) << 16 | static_cast<uint32_t>(i);
+              in_run = j;
+            }
           }
         }
-      }
-      return region;
-    };
-    // 6. The zoom's acceptance test on a fitted box (3.5), given the features.
-    const auto edge_supported = [&](const cv::Rect& box) {
-      if (!features) return true;
-      const EdgeDensities e = ComputeEdgeDensities(*features, box, o.edge_band_px,
-                                                   /*find_detached=*/false);
-      bool ok = e.collective >= o.min_edge_density;
-      for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
-      return ok;
-    };
-    // 4-6: the hybrid fill's region when it passes 5 and 6 (join_foreground),
-    // else the plain fill's. The plain fill runs first: the hybrid region
-    // contains the plain one (its test is the plain test or another), so when
-    // the plain fill reaches S's border the hybrid one does too, and is not
-    // run - the same answer as hybrid first, for less work.
-    Region at_seed;  // the plain fill starts from the seed's box, no pixel counted
-    at_seed.x0 = at_seed.x1 = seed.x - s.x;
-    at_seed.y0 = at_seed.y1 = seed.y - s.y;
-    const Region plain = fill.template operator()<false>(at_seed);
-    fit.region_px = plain.count;
-    if (plain.touches) {
-      if (growth < max_growths) {
-        grow_search_region();
-        continue;
-      }
-      return unfitted(WindowFitStatus::kUnbounded);
-    }
-    if (o.join_foreground) {
-      const Region hybrid = fill.template operator()<true>(plain);
-      // How far the hybrid box reaches past the plain one, against the bound.
-      const auto beyond_extension = [&] {
-        if (o.max_hybrid_extension < 0) return false;
-        const int w = plain.x1 - plain.x0 + 1, h = plain.y1 - plain.y0 + 1;
-        const int lx = std::max(1, static_cast<int>(o.max_hybrid_extension * w));
-        const int ly = std::max(1, static_cast<int>(o.max_hybrid_extension * h));
-        return plain.x0 - hybrid.x0 > lx || hybrid.x1 - plain.x1 > lx || plain.y0 - hybrid.y0 > ly ||
-               hybrid.y1 - plain.y1 > ly;
+        return region;
       };
-      if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.Box(s))) {
-        if (beyond_extension() && plain.count >= o.min_region_px && edge_supported(plain.Box(s))) {
-          fit.face_alternative = true;
-          fit.face_rect = plain.Box(s);
+      // 6. The zoom's acceptance test on a fitted box (3.5), given the features.
+      const auto edge_supported = [&](const cv::Rect& box) {
+        if (!features) return true;
+        const EdgeDensities e = ComputeEdgeDensities(*features, box, o.edge_band_px,
+                                                     /*find_detached=*/false);
+        bool ok = e.collective >= o.min_edge_density;
+        for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
+        return ok;
+      };
+      // 4-6: the hybrid fill's region when it passes 5 and 6 (join_foreground),
+      // else the plain fill's. The plain fill runs first: the hybrid region
+      // contains the plain one (its test is the plain test or another), so when
+      // the plain fill reaches S's border the hybrid one does too, and is not
+      // run - the same answer as hybrid first, for less work.
+      Region at_seed;  // the plain fill starts from the seed's box, no pixel counted
+      at_seed.x0 = at_seed.x1 = seed.x - s.x;
+      at_seed.y0 = at_seed.y1 = seed.y - s.y;
+      const Region plain = fill.template operator()<false>(at_seed);
+      out.region_px = plain.count;
+      if (plain.touches) {
+        out.status = WindowFitStatus::kUnbounded;
+        return out;
+      }
+      if (o.join_foreground) {
+        const Region hybrid = fill.template operator()<true>(plain);
+        // How far the hybrid box reaches past the plain one, against the bound.
+        const auto beyond_extension = [&] {
+          if (o.max_hybrid_extension < 0) return false;
+          const int w = plain.x1 - plain.x0 + 1, h = plain.y1 - plain.y0 + 1;
+          const int lx = std::max(1, static_cast<int>(o.max_hybrid_extension * w));
+          const int ly = std::max(1, static_cast<int>(o.max_hybrid_extension * h));
+          return plain.x0 - hybrid.x0 > lx || hybrid.x1 - plain.x1 > lx || plain.y0 - hybrid.y0 > ly ||
+                 hybrid.y1 - plain.y1 > ly;
+        };
+        if (bounded && hybrid.touches) {
+          out.status = WindowFitStatus::kUnbounded;
+          return out;
         }
-        fit.region_px = hybrid.count;
-        fit.status = WindowFitStatus::kFitted;
-        fit.rect = hybrid.Box(s);
-        return fit;
+        if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.Box(s))) {
+          if (beyond_extension() && plain.count >= o.min_region_px && edge_supported(plain.Box(s))) {
+            out.face_alternative = true;
+            out.face_rect = plain.Box(s);
+          }
+          out.region_px = hybrid.count;
+          out.status = WindowFitStatus::kFitted;
+          out.rect = hybrid.Box(s);
+          return out;
+        }
+      }
+      if (plain.count < o.min_region_px) {
+        out.status = WindowFitStatus::kTooSmall;
+      } else if (!edge_supported(plain.Box(s))) {
+        out.status = WindowFitStatus::kNoEdgeSupport;
+      } else {
+        out.status = WindowFitStatus::kFitted;
+        out.rect = plain.Box(s);
+      }
+      return out;
+    };
+
+    // The faint fit, once, in the first S: a fill's tolerance must stay
+    // below the contrast the object has against its surroundings, or the
+    // region leaks into them (or stops at an arbitrary gradient); a seed
+    // this faint is filled again with faint_tolerance_ratio x its contrast.
+    if (growth == 0 && o.faint_tolerance_ratio > 0 &&
+        o.faint_tolerance_ratio * fit.seed_contrast < o.tolerance) {
+      const double t = o.faint_tolerance_ratio * fit.seed_contrast;
+      const int m = o.faint_reach_px;
+      const cv::Rect reach(window.x - m, window.y - m, window.width + 2 * m, window.height + 2 * m);
+      // Filled only one pixel past the reach: a region (plain or hybrid)
+      // getting there would not be kept, and S is up to four times larger.
+      const cv::Rect near(reach.x - 1, reach.y - 1, reach.width + 2, reach.height + 2);
+      const RegionFit faint = fit_region(static_cast<int>(std::floor(t * t)), near & s, /*bounded=*/true);
+      const auto kept = [&](const cv::Rect& r) {
+        return (r & reach) == r && r.width >= o.faint_min_side_px && r.height >= o.faint_min_side_px;
+      };
+      if (faint.status == WindowFitStatus::kFitted && kept(faint.rect)) {
+        fit.faint_alternative = true;
+        fit.faint_rect = faint.rect;
+        if (faint.face_alternative && kept(faint.face_rect)) {
+          fit.faint_face_alternative = true;
+          fit.faint_face_rect = faint.face_rect;
+        }
       }
     }
-    if (plain.count < o.min_region_px) {
-      return unfitted(WindowFitStatus::kTooSmall);
+    const RegionFit r = fit_region(tolerance2, s, /*bounded=*/false);
+    fit.region_px = r.region_px;
+    fit.reference = r.reference;
+    if (r.status == WindowFitStatus::kUnbounded && growth < max_growths) {
+      grow_search_region();
+      continue;
     }
-    if (!edge_supported(plain.Box(s))) {
-      return unfitted(WindowFitStatus::kNoEdgeSupport);
-    }
+    if (r.status != WindowFitStatus::kFitted) return unfitted(r.status);
     fit.status = WindowFitStatus::kFitted;
-    fit.rect = plain.Box(s);
+    fit.rect = r.rect;
+    fit.face_alternative = r.face_alternative;
+    fit.face_rect = r.face_rect;
     return fit;
   }
 }
@@ -467,14 +528,32 @@ void FitSecondColourRegions(const cv::Mat& image, std::span<const cv::Rect> wind
         w.height < options.second_fit_min_px)
       continue;
     const WindowFit second = FitSecondColourRegion(image, w, fits[i].reference, options, workspace, features);
-    if (second.status != WindowFitStatus::kFitted) continue;
-    second_windows.push_back(second.rect);
-    second_of.push_back(static_cast<int>(i));
-    if (second.face_alternative) {
-      second_windows.push_back(second.face_rect);
+    if (second.status == WindowFitStatus::kFitted) {
+      second_windows.push_back(second.rect);
       second_of.push_back(static_cast<int>(i));
     }
+    AppendAlternativeBoxes(second, static_cast<int>(i), second_windows, second_of);
   }
+}
+
+void AppendAlternativeBoxes(const WindowFit& fit, int window_index, std::vector<cv::Rect>& rects,
+                            std::vector<int>& of) {
+  // A box repeating the fit's own (when fitted) or an earlier alternative
+  // would be corresponded twice.
+  const bool fitted = fit.status == WindowFitStatus::kFitted;
+  std::array<cv::Rect, 3> taken;
+  int n = 0;
+  const auto add = [&](bool wanted, const cv::Rect& r) {
+    if (!wanted || (fitted && r == fit.rect)) return;
+    for (int k = 0; k < n; ++k)
+      if (taken[k] == r) return;
+    taken[n++] = r;
+    rects.push_back(r);
+    of.push_back(window_index);
+  };
+  add(fitted && fit.face_alternative, fit.face_rect);
+  add(fit.faint_alternative, fit.faint_rect);
+  add(fit.faint_alternative && fit.faint_face_alternative, fit.faint_face_rect);
 }
 
 }  // namespace raven

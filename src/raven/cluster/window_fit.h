@@ -50,6 +50,11 @@
 //  7. A window large enough to hold two colour regions (second_fit_min_px)
 //     is fitted again from its most conspicuous colour unlike the first
 //     fit's: both fits go on to correspondence.
+//  8. A seed whose contrast is too low for the fill's tolerance (the fill
+//     would run into the background) is filled once more with a tolerance
+//     below its contrast (faint_tolerance_ratio), in the first S, and that
+//     region's box goes on to correspondence beside the fit when it stays
+//     near the window: a faint far sign. First and second fits alike.
 // (Measured and left out: unioning fitted windows of one colour that touch,
 // for a sign face cut into pieces by its own figure - on the `raven` drives
 // it lowered the confidence of detection from 0.864 to 0.801, joining signs
@@ -134,6 +139,35 @@ struct WindowFitOptions {
   // roof and windows lie past its body colour), and 160x120 |w| / |h|
   // 17.0 / 20.2 %.
   double max_hybrid_extension = 0.25;
+  // The faint fit (beyond step 4): a fixed-range fill separates an object
+  // from its surroundings only when the tolerance is below the contrast
+  // between them. A faint sign (a 4x4 px pink yield sign on a beige facade
+  // at 40 m, 27-40 units from it) is within `tolerance` of its background:
+  // its fill leaks into the facade, or the window fails, and the band of
+  // the window that is left matches at the facade's disparity. When the
+  // seed's contrast is below tolerance / faint_tolerance_ratio, the window
+  // is filled once more, in the first search region, with the tolerance
+  // faint_tolerance_ratio x the contrast, and that region's box (and its
+  // face box, as above) is corresponded beside the fit when it passes steps
+  // 5 and 6, lies within faint_reach_px of the window and is at least
+  // faint_min_side_px on each side. A faint region reaching farther is a
+  // slice of a gradient (the sky between tree crowns, seen at the trees'
+  // disparity), not a faint object under the window. First and second fits
+  // alike. 0: off. The faint region is filled only to one pixel past the
+  // reach (a region getting there is not kept). Measured (seeds 1-3 at
+  // 160x120 with each seed's calibrated rig; mean of the targets'
+  // confidences, phantoms per frame, median |w| / |h|): off 0.956 (yield
+  // 0.88, crosswalk 0.93), 0.39, 11.0 / 14.7 %; 0.6 0.970 (yield 0.95,
+  // crosswalk 0.95; every target >= 0.91 on every seed), 0.43, 10.9 /
+  // 14.8 %; 0.4-0.55 0.969-0.970, 0.41-0.43; 0.7 0.966, 0.41. The hd drive:
+  // the same confidences and errors, phantoms 3.30 -> 3.32. Without the
+  // reach bound 0.44 phantoms; as the only tolerance of every fit (no box
+  // beside the fit) 0.50; as the second fits' only one, yield 0.93 but
+  // crosswalk 0.92 (the second fits at `tolerance` that found it lost).
+  // BM_Pipeline: 160x120 +7 %, hd +2 %.
+  double faint_tolerance_ratio = 0.6;
+  int faint_reach_px = 3;
+  int faint_min_side_px = 2;
   // Smallest region, pixels.
   int min_region_px = 4;
   // Beyond step 3: a zoom window both of whose sides are at least this many
@@ -178,7 +212,21 @@ struct WindowFit {
   // steps 5 and 6 too), to be corresponded beside `rect`.
   bool face_alternative = false;
   cv::Rect face_rect;
+  // The faint fit (faint_tolerance_ratio), whatever the status: its box,
+  // and its face box when its hybrid region reached past its plain one, to
+  // be corresponded beside `rect` (AppendAlternativeBoxes).
+  bool faint_alternative = false;
+  cv::Rect faint_rect;
+  bool faint_face_alternative = false;
+  cv::Rect faint_face_rect;
 };
+
+// The boxes a fit asks to be corresponded beside its `rect`: its face box,
+// its faint box and the faint one's face box, each unless it repeats `rect`
+// or an earlier one. Each is appended to `rects` with `window_index` to
+// `of`. Allocation-free once the vectors have capacity.
+void AppendAlternativeBoxes(const WindowFit& fit, int window_index, std::vector<cv::Rect>& rects,
+                            std::vector<int>& of);
 
 struct WindowFitWorkspace {
   // Per pixel of S with a one-pixel frame: the fill that last joined
@@ -218,8 +266,9 @@ void FitWindowsToColourRegions(const cv::Mat& image, std::span<cv::Rect> windows
 // whose first fit `fits[i]` (FitWindowsToColourRegions) is kFitted and
 // whose sides are both at least options.second_fit_min_px: each kFitted
 // second fit's rect is appended to `second_windows` (cleared first) and its
-// window's index to `second_of`, followed by its face box when it has one
-// (WindowFit::face_alternative). Nothing when second_fit_min_px is 0.
+// window's index to `second_of`, followed by its alternative boxes
+// (AppendAlternativeBoxes; a second fit that is not kFitted may still have
+// a faint box). Nothing when second_fit_min_px is 0.
 // Allocation-free once the vectors have capacity.
 void FitSecondColourRegions(const cv::Mat& image, std::span<const cv::Rect> windows,
                              std::span<const WindowFit> fits, const WindowFitOptions& options,

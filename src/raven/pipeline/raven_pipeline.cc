@@ -148,14 +148,11 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
     // (with their face boxes, as below).
     FitSecondColourRegions(*right_used_, zoom_windows_, fits_, options_.window_fit, second_rects_,
                            second_of_, fit_workspace_, edge_features);
-    // So do the face boxes of first fits whose hybrid region reached far
-    // past the face (max_hybrid_extension): correspondence tells which is
-    // the object.
-    for (int i = 0; i < first_fits; ++i)
-      if (fits_[i].face_alternative) {
-        second_rects_.push_back(fits_[i].face_rect);
-        second_of_.push_back(i);
-      }
+    // So do the first fits' alternative boxes: the face boxes of hybrid
+    // regions that reached far past the face (max_hybrid_extension) and the
+    // faint fits (faint_tolerance_ratio). Correspondence tells which is the
+    // object.
+    for (int i = 0; i < first_fits; ++i) AppendAlternativeBoxes(fits_[i], i, second_rects_, second_of_);
     zoom_rects_.insert(zoom_rects_.end(), second_rects_.begin(), second_rects_.end());
   }
   // The zoom window a (first or second) fit came from.

@@ -85,10 +85,11 @@ TEST(RavenCli, RunWritesOneLinePerFrame) {
   EXPECT_EQ(CountLines(testing::ReadWhole(dir.path() / "det.jsonl")), 3);
 }
 
-// The second colour fits (--second-fit-px) and the interior test
-// (--interior-test) are wired to the pipeline: turning each off changes what
+// The second colour fits (--second-fit-px), the interior test
+// (--interior-test), the face boxes (--hybrid-extension) and the faint fits
+// (--faint-fit) are wired to the pipeline: turning each off changes what
 // three frames of the raven drive give; bad values are usage errors.
-TEST(RavenCli, RunSecondFitInteriorTestAndHybridExtensionSwitches) {
+TEST(RavenCli, RunSecondFitInteriorTestHybridExtensionAndFaintFitSwitches) {
   testing::TempDir dir;
   ASSERT_EQ(RunRaven("simulate --scenario raven --frames 3 --quiet --out " + (dir / "seq")).exit_status, 0);
   const auto objects = [&](const std::string& flags) {
@@ -106,10 +107,12 @@ TEST(RavenCli, RunSecondFitInteriorTestAndHybridExtensionSwitches) {
   EXPECT_NE(objects("--second-fit-px 0"), defaults);
   EXPECT_NE(objects("--interior-test off"), defaults);
   EXPECT_NE(objects("--hybrid-extension -1"), defaults);
-  EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25"), defaults);
+  EXPECT_NE(objects("--faint-fit 0"), defaults);
+  EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25 --faint-fit 0.6"), defaults);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --interior-test maybe").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --second-fit-px -1").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --hybrid-extension 20").exit_status, 2);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --faint-fit 1").exit_status, 2);
 }
 
 // CONTRACT: OpenCV stereo_calib's intrinsics.yml + extrinsics.yml, given

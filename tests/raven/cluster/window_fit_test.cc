@@ -5,6 +5,7 @@
 
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <cmath>
 #include <random>
 #include <vector>
@@ -296,6 +297,135 @@ TEST(WindowFit, AFigureInsideItsFaceAddsNoFaceBox) {
   EXPECT_FALSE(f.face_alternative);
 }
 
+// A beige facade with sensor noise of +-6 levels per channel, and on it a
+// faint pink patch (38 units from the facade's colour, eq. 3-1): within the
+// default tolerance (34) of many noisy facade pixels.
+const cv::Scalar kFacade(110, 125, 140), kFaintPink(110, 115, 177);
+cv::Mat FacadeWithPatches(uint32_t seed, const std::vector<std::pair<cv::Rect, cv::Scalar>>& patches) {
+  cv::Mat img(70, 90, CV_8UC3, kFacade);
+  for (const auto& [rect, colour] : patches) cv::rectangle(img, rect, colour, cv::FILLED);
+  std::mt19937 rng(seed);
+  std::uniform_int_distribution<int> noise(-6, 6);
+  for (int y = 0; y < img.rows; ++y)
+    for (int x = 0; x < img.cols; ++x) {
+      cv::Vec3b& p = img.at<cv::Vec3b>(y, x);
+      for (int c = 0; c < 3; ++c) p[c] = cv::saturate_cast<uint8_t>(p[c] + noise(rng));
+    }
+  return img;
+}
+
+TEST(WindowFit, AFaintSignLeakingIntoItsBackgroundGetsAFaintBoxBeside) {
+  const cv::Rect sign(40, 30, 4, 4);
+  const cv::Mat img = FacadeWithPatches(41, {{sign, kFaintPink}});
+  const cv::Rect window(39, 29, 6, 6);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  o.faint_tolerance_ratio = 0;  // off: the fill at 34 runs into the facade
+  WindowFit f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_GE(f.seed_contrast, 30.0);
+  EXPECT_LT(f.seed_contrast, 34.0 / 0.6);
+  EXPECT_NE(f.rect, sign) << WindowFitStatusName(f.status);
+  EXPECT_FALSE(f.faint_alternative);
+  // On (0.6): filled again at 0.6 x the seed's contrast (about 23), the
+  // region is the sign, corresponded beside whatever the first fill gave.
+  o = {};
+  f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_NE(f.rect, sign);
+  ASSERT_TRUE(f.faint_alternative);
+  EXPECT_EQ(f.faint_rect, sign);
+  EXPECT_FALSE(f.faint_face_alternative);
+  std::vector<cv::Rect> rects;
+  std::vector<int> of;
+  AppendAlternativeBoxes(f, 7, rects, of);
+  EXPECT_EQ(rects, std::vector<cv::Rect>{sign});
+  EXPECT_EQ(of, std::vector<int>{7});
+  // A conspicuous sign (its contrast past 34 / 0.6) is fitted once.
+  const cv::Mat strong = FacadeWithPatches(41, {{sign, kSignRed}});
+  f = FitWindowToColourRegion(strong, window, o, ws);
+  ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+  EXPECT_EQ(f.rect, sign);
+  EXPECT_FALSE(f.faint_alternative);
+}
+
+TEST(WindowFit, AFaintRegionReachingFarPastItsWindowIsNotKept) {
+  // A faint stripe 14 px long under a bin-sized window, reaching 6 px past
+  // it on the left: a slice of a gradient, not a faint object under the
+  // window (faint_reach_px).
+  const cv::Rect stripe(34, 30, 14, 4);
+  const cv::Mat img = FacadeWithPatches(42, {{stripe, kFaintPink}});
+  const cv::Rect window(40, 29, 6, 6);
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  WindowFit f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_FALSE(f.faint_alternative);
+  o.faint_reach_px = 6;
+  f = FitWindowToColourRegion(img, window, o, ws);
+  ASSERT_TRUE(f.faint_alternative);
+  EXPECT_EQ(f.faint_rect, stripe);
+  // Nor is one thinner than faint_min_side_px.
+  o.faint_min_side_px = 5;
+  f = FitWindowToColourRegion(img, window, o, ws);
+  EXPECT_FALSE(f.faint_alternative);
+}
+
+TEST(WindowFit, AFaintSignBesideAConspicuousShadowGetsItsFaintSecondBox) {
+  // The yield sign's case on the `raven` drive: a dark trunk wins the
+  // window's seed (the first fit), the faint sign beside it is the second
+  // fit's seed, and the second fill at 34 runs into the facade (its plain
+  // region takes a rim of facade pixels, its hybrid one the trunk too): the
+  // faint box is the sign's.
+  const cv::Rect trunk(36, 28, 3, 12), sign(40, 30, 4, 4);
+  const cv::Mat img = FacadeWithPatches(41, {{trunk, cv::Scalar(20, 40, 30)}, {sign, kFaintPink}});
+  const std::vector<cv::Rect> zoom = {cv::Rect(35, 28, 10, 10)};
+  std::vector<cv::Rect> fitted = zoom;
+  std::vector<WindowFit> fits;
+  WindowFitWorkspace ws;
+  WindowFitOptions o;
+  FitWindowsToColourRegions(img, fitted, o, fits, ws);
+  ASSERT_EQ(fits[0].status, WindowFitStatus::kFitted) << WindowFitStatusName(fits[0].status);
+  EXPECT_EQ(fits[0].rect, trunk);
+  EXPECT_FALSE(fits[0].faint_alternative);
+  std::vector<cv::Rect> seconds;
+  std::vector<int> second_of;
+  FitSecondColourRegions(img, zoom, fits, o, seconds, second_of, ws);
+  EXPECT_EQ(seconds, (std::vector<cv::Rect>{cv::Rect(36, 28, 9, 12), cv::Rect(39, 30, 6, 4), sign}));
+  EXPECT_EQ(second_of, (std::vector<int>{0, 0, 0}));
+  o.faint_tolerance_ratio = 0;
+  FitSecondColourRegions(img, zoom, fits, o, seconds, second_of, ws);
+  EXPECT_EQ(seconds, (std::vector<cv::Rect>{cv::Rect(36, 28, 9, 12), cv::Rect(39, 30, 6, 4)}));
+}
+
+TEST(WindowFit, AlternativeBoxesAreAppendedOnceEach) {
+  WindowFit f;
+  f.status = WindowFitStatus::kFitted;
+  f.rect = cv::Rect(10, 10, 8, 8);
+  f.face_alternative = true;
+  f.face_rect = cv::Rect(10, 12, 8, 6);
+  f.faint_alternative = true;
+  f.faint_rect = f.rect;  // repeats the fit: not again
+  f.faint_face_alternative = true;
+  f.faint_face_rect = f.face_rect;  // repeats the face box: not again
+  std::vector<cv::Rect> rects = {cv::Rect(0, 0, 1, 1)};
+  std::vector<int> of = {0};
+  AppendAlternativeBoxes(f, 3, rects, of);
+  EXPECT_EQ(rects, (std::vector<cv::Rect>{cv::Rect(0, 0, 1, 1), cv::Rect(10, 12, 8, 6)}));
+  EXPECT_EQ(of, (std::vector<int>{0, 3}));
+  // An unfitted window's faint box is all it has; its rect (the zoom's) is
+  // not an alternative of itself, but a faint box equal to it is one.
+  WindowFit u;
+  u.status = WindowFitStatus::kUnbounded;
+  u.rect = cv::Rect(4, 4, 6, 6);
+  u.face_alternative = true;  // meaningless unless fitted: ignored
+  u.face_rect = cv::Rect(5, 5, 2, 2);
+  u.faint_alternative = true;
+  u.faint_rect = u.rect;
+  rects.clear();
+  of.clear();
+  AppendAlternativeBoxes(u, 1, rects, of);
+  EXPECT_EQ(rects, std::vector<cv::Rect>{u.rect});
+  EXPECT_EQ(of, std::vector<int>{1});
+}
+
 TEST(WindowFit, AllWindowsAreFittedInPlace) {
   cv::Mat img = Clutter({80, 60}, 9);
   const cv::Rect a(10, 10, 8, 8), b(50, 30, 10, 6);
@@ -426,6 +556,17 @@ TEST(WindowFit, BadInputsAndOptionsAreRefused) {
   EXPECT_NE(o.Check().find("max_hybrid_extension"), std::string::npos);
   o.max_hybrid_extension = std::nan("");
   EXPECT_NE(o.Check().find("max_hybrid_extension"), std::string::npos);
+  o = {};
+  o.faint_tolerance_ratio = 1;
+  EXPECT_NE(o.Check().find("faint_tolerance_ratio"), std::string::npos);
+  o.faint_tolerance_ratio = -0.1;
+  EXPECT_NE(o.Check().find("faint_tolerance_ratio"), std::string::npos);
+  o = {};
+  o.faint_reach_px = -1;
+  EXPECT_NE(o.Check().find("faint_reach_px"), std::string::npos);
+  o = {};
+  o.faint_min_side_px = 0;
+  EXPECT_NE(o.Check().find("faint_min_side_px"), std::string::npos);
   o = {};
   o.min_region_px = 0;
   EXPECT_NE(o.Check().find("min_region_px"), std::string::npos);
