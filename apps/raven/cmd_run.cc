@@ -47,6 +47,7 @@ struct RunFlags {
   int second_fit_px = RavenPipelineOptions{}.window_fit.second_fit_min_px;
   double hybrid_extension = RavenPipelineOptions{}.window_fit.max_hybrid_extension;
   double faint_fit = RavenPipelineOptions{}.window_fit.faint_tolerance_ratio;
+  std::string low_contrast_windows = "drop";
   std::string merge = "none";
   std::string subpixel = "interpolated";
   bool fuse = false;
@@ -225,6 +226,12 @@ Command AddRunCommand(CLI::App& root) {
                   "when it lies within 3 px of the window (default 0.6; 0: off; on the raven "
                   "drives yield confidence 0.95 against 0.88 off, phantoms 0.43 against 0.39 a frame)")
       ->check(CLI::Range(0.0, 0.99));
+  app->add_option("--low-contrast-windows", flags->low_contrast_windows,
+                  "--fit-windows: zoom windows on nothing conspicuous (no pixel stands out from "
+                  "the colours around the window: road, lawn, sky, facade) are dropped before "
+                  "correspondence, or kept (default drop: on the raven drives 0.37 phantoms a "
+                  "frame against 0.43 kept, the targets' confidence 0.969 against 0.970)")
+      ->check(CLI::IsMember({"drop", "keep"}));
   app->add_option("--merge", flags->merge,
                   "Overlapping zoom windows: union (3.5) | keep-largest (4.5.1) | none (default: on the raven drive confidence 0.05 union, 0.17 keep-largest, 0.32 none)")
       ->check(CLI::IsMember({"union", "keep-largest", "none"}));
@@ -421,6 +428,7 @@ Command AddRunCommand(CLI::App& root) {
     options.window_fit.second_fit_min_px = f.second_fit_px;
     options.window_fit.max_hybrid_extension = f.hybrid_extension;
     options.window_fit.faint_tolerance_ratio = f.faint_fit;
+    options.correspond_low_contrast_windows = f.low_contrast_windows == "keep";
     if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;
     options.zoom.merge = ParseMerge(f.merge);

@@ -28,6 +28,7 @@ struct PipelineCounts {
   int features = 0;
   int windows = 0;            // after histogram zooming, merging and duplicate removal
   int duplicates_dropped = 0; // near-duplicate windows removed (duplicate_iou)
+  int low_contrast_dropped = 0;  // zoom windows on nothing conspicuous, not corresponded
   int corresponded = 0;       // accepted by correspondence
   int rejected_error = 0, rejected_ambiguous = 0, rejected_no_room = 0;
   int fused_away = 0;         // windows absorbed by range fusion

@@ -159,14 +159,23 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
   const auto zoom_window_of = [&](int i) -> const ZoomWindow& {
     return zoom_.windows[i < first_fits ? i : second_of_[i - first_fits]];
   };
+  // The windows that go on: all but (with fit_windows) the zoom windows on
+  // nothing conspicuous (correspond_low_contrast_windows).
+  order_.clear();
+  for (int i = 0; i < static_cast<int>(zoom_rects_.size()); ++i) {
+    if (options_.fit_windows && !options_.correspond_low_contrast_windows && i < first_fits &&
+        fits_[i].status == WindowFitStatus::kLowContrast) {
+      ++result.counts.low_contrast_dropped;
+      continue;
+    }
+    order_.push_back(i);
+  }
   window_rects_.clear();
   if (options_.duplicate_iou > 0) {
     // The thesis grid and the offset grid often zoom onto the same object:
     // keep the window with the most features of each near-duplicate set
     // (intersection over union >= duplicate_iou), so the object is
     // corresponded once.
-    order_.resize(zoom_rects_.size());
-    for (size_t i = 0; i < order_.size(); ++i) order_[i] = static_cast<int>(i);
     // std::sort with an index tie-break: deterministic like a stable sort,
     // without stable_sort's temporary buffer (no allocation per frame).
     std::sort(order_.begin(), order_.end(), [&](int a, int b) {
@@ -179,7 +188,7 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
         zoom_rects_, order_, options_.duplicate_iou, right_used_->size(),
         std::max(8, 2 * options_.zoom.bin_px), duplicate_workspace_, window_rects_);
   } else {
-    window_rects_ = zoom_rects_;
+    for (const int i : order_) window_rects_.push_back(zoom_rects_[i]);
   }
   result.counts.windows = static_cast<int>(window_rects_.size());
   t.zoom_ms = MsSince(stage);

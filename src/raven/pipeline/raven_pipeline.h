@@ -95,6 +95,20 @@ struct RavenPipelineOptions {
   // step 6; its densities are set from `zoom`).
   bool fit_edge_test = true;
   WindowFitOptions window_fit;
+  // With fit_windows: a zoom window whose fit found nothing conspicuous
+  // (WindowFitStatus::kLowContrast: no pixel of it stands out from the
+  // colours around it by min_seed_contrast) is not corresponded. Such a
+  // window lies on road, lawn, sky or facade, whose band matches at
+  // whatever its borders' texture says (a grid window on the road edge
+  // beside a car, ranged at the car). Measured (seeds 1-3 at 160x120 with
+  // each seed's calibrated rig; mean of the targets' confidences, phantoms
+  // per frame): kept 0.970, 0.43; dropped 0.969, 0.37. The hd drive: every
+  // target's confidence and error the same, phantoms 3.32 -> 3.08.
+  // Dropping the unbounded windows as well: 0.34 at 160x120 but hd
+  // merge-left 0.97 -> 0.94 (a near sign larger than the largest search
+  // region is found by its unfitted pieces); the too-small and
+  // edge-unsupported ones as well: 0.35, 0.963.
+  bool correspond_low_contrast_windows = false;
   // Windows that overlap a window with more features by at least this
   // intersection over union are dropped before correspondence (0: keep all).
   double duplicate_iou = 0.7;

@@ -86,33 +86,42 @@ TEST(RavenCli, RunWritesOneLinePerFrame) {
 }
 
 // The second colour fits (--second-fit-px), the interior test
-// (--interior-test), the face boxes (--hybrid-extension) and the faint fits
-// (--faint-fit) are wired to the pipeline: turning each off changes what
-// three frames of the raven drive give; bad values are usage errors.
-TEST(RavenCli, RunSecondFitInteriorTestHybridExtensionAndFaintFitSwitches) {
+// (--interior-test), the face boxes (--hybrid-extension), the faint fits
+// (--faint-fit) and the low-contrast windows (--low-contrast-windows) are
+// wired to the pipeline: turning each off changes what three frames of the
+// raven drive give; bad values are usage errors.
+TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   testing::TempDir dir;
   ASSERT_EQ(RunRaven("simulate --scenario raven --frames 3 --quiet --out " + (dir / "seq")).exit_status, 0);
   const auto objects = [&](const std::string& flags) {
     const std::string out = dir / "det.jsonl";
     const auto r = RunRaven("run --quiet --sequence " + (dir / "seq") + " --out " + out + " " + flags);
     EXPECT_EQ(r.exit_status, 0) << flags << ": " << r.err;
-    std::vector<size_t> counts;
+    // Per frame, what was found (not the latency, which varies).
+    std::vector<std::string> frames;
     std::istringstream lines(testing::ReadWhole(out));
     for (std::string line; std::getline(lines, line);)
-      counts.push_back(nlohmann::json::parse(line)["objects"].size());
-    return counts;
+      frames.push_back(nlohmann::json::parse(line)["objects"].dump());
+    return frames;
   };
-  const std::vector<size_t> defaults = objects("");
+  const std::vector<std::string> defaults = objects("");
   ASSERT_EQ(defaults.size(), 3u);
   EXPECT_NE(objects("--second-fit-px 0"), defaults);
-  EXPECT_NE(objects("--interior-test off"), defaults);
+  // The interior test's rejections on these frames are windows on nothing
+  // conspicuous, which are not corresponded by default.
+  EXPECT_NE(objects("--low-contrast-windows keep --interior-test off"),
+            objects("--low-contrast-windows keep"));
   EXPECT_NE(objects("--hybrid-extension -1"), defaults);
   EXPECT_NE(objects("--faint-fit 0"), defaults);
-  EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25 --faint-fit 0.6"), defaults);
+  EXPECT_NE(objects("--low-contrast-windows keep"), defaults);
+  EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25 --faint-fit 0.6 "
+                    "--low-contrast-windows drop"),
+            defaults);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --interior-test maybe").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --second-fit-px -1").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --hybrid-extension 20").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --faint-fit 1").exit_status, 2);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --low-contrast-windows maybe").exit_status, 2);
 }
 
 // CONTRACT: OpenCV stereo_calib's intrinsics.yml + extrinsics.yml, given

@@ -218,6 +218,35 @@ TEST(RavenPipeline, DepthEdgeTestCutsPhantomsAndKeepsTheSigns) {
   EXPECT_GE(now.found, before.found - 1);
 }
 
+// Zoom windows on nothing conspicuous (window fit kLowContrast) are not
+// corresponded: fewer phantoms, the signs found as often.
+TEST(RavenPipeline, LowContrastWindowsAreNotCorresponded) {
+  RavenPipelineOptions keep;
+  keep.correspond_low_contrast_windows = true;
+  const SignFinding before = FindSigns(keep);
+  const SignFinding now = FindSigns(RavenPipelineOptions{});
+  std::printf("phantoms %d -> %d, signs found %d -> %d of %d\n", before.phantoms, now.phantoms, before.found,
+              now.found, now.present);
+  EXPECT_LT(now.phantoms, before.phantoms);
+  EXPECT_GE(now.found, before.found - 1);
+  // Counted, and only with window fitting (without it there is no fit to
+  // tell a low-contrast window by).
+  const sim::RenderedStereoFrame frame = sim::RenderStereoFrame(sim::ScenarioOptions("raven"), 30);
+  Rig rig;
+  rig.camera_height_m = 1.5;
+  PipelineFrameResult dropped, kept;
+  RavenPipeline(rig).Process(frame.left, frame.right, dropped);
+  RavenPipeline(rig, keep).Process(frame.left, frame.right, kept);
+  EXPECT_GT(dropped.counts.low_contrast_dropped, 0);
+  EXPECT_EQ(kept.counts.low_contrast_dropped, 0);
+  EXPECT_LT(dropped.counts.windows, kept.counts.windows);
+  RavenPipelineOptions unfitted;
+  unfitted.fit_windows = false;
+  PipelineFrameResult plain;
+  RavenPipeline(rig, unfitted).Process(frame.left, frame.right, plain);
+  EXPECT_EQ(plain.counts.low_contrast_dropped, 0);
+}
+
 TEST(RavenPipeline, AutoPreprocessingIsOffForCalibratedRigs) {
   const sim::RenderedStereoFrame frame = sim::RenderStereoFrame(sim::ScenarioOptions("ideal"), 30);
   Rig rig;
