@@ -55,6 +55,7 @@ struct RunFlags {
   double max_range_m = RavenPipelineOptions{}.depth.max_z_m;
   double road_margin_m = RavenPipelineOptions{}.depth.road_surface_max_height_m;
   double below_ground_px = RavenPipelineOptions{}.depth.below_ground_px;
+  double max_height_m = RavenPipelineOptions{}.depth.max_height_m;
   double road_patch = RavenPipelineOptions{}.road_patch.fraction;
   int depth_edge_px = RavenPipelineOptions{}.depth_edge.min_width_px;
   std::string left_right_check = "on";
@@ -261,6 +262,11 @@ Command AddRunCommand(CLI::App& root) {
                   "still below the ground at its range is dropped; needs camera_height_m in the rig "
                   "(default 1, 0: off)")
       ->check(CLI::Range(0.0, 1000.0));
+  app->add_option("--max-height-m", flags->max_height_m,
+                  "World limit over the road (A.4): a window whose bottom edge is higher than this above "
+                  "the ground is dropped (tree crowns, the sky between them), metres; needs camera_height_m "
+                  "in the rig (default 4.5: road vehicles are at most about 4 m tall; 0: off)")
+      ->check(CLI::Range(0.0, 1000.0));
   app->add_option("--road-patch", flags->road_patch,
                   "Road-patch test: a window 6 px or taller whose lower half matches at a larger disparity "
                   "than its upper half by more than this fraction of a flat road's step is road surface; "
@@ -413,6 +419,7 @@ Command AddRunCommand(CLI::App& root) {
     options.depth.reject_road_surface = f.road_margin_m > 0;
     if (f.road_margin_m > 0) options.depth.road_surface_max_height_m = f.road_margin_m;
     options.depth.below_ground_px = f.below_ground_px;
+    options.depth.max_height_m = f.max_height_m;
     options.road_patch.fraction = f.road_patch;
     options.depth_edge.min_width_px = f.depth_edge_px;
     options.left_right.enabled = f.left_right_check == "on";

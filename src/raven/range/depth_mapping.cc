@@ -13,6 +13,7 @@ std::string DepthMappingOptions::Check() const {
   if (!(max_z_m > min_z_m)) return "max_z_m: must be > min_z_m";
   if (!(max_abs_x_m > 0)) return "max_abs_x_m: must be > 0";
   if (!std::isfinite(max_y_m)) return "max_y_m: must be finite";
+  if (!std::isfinite(max_height_m)) return "max_height_m: must be finite (<= 0: off)";
   if (!(min_disparity_px >= 0) || !std::isfinite(min_disparity_px)) return "min_disparity_px: must be >= 0";
   return {};
 }
@@ -76,6 +77,13 @@ MappedWindow MapWindow(const StereoGeometry& geometry, const cv::Rect2d& window,
       result.status = RangeStatus::kOutsideWorld;
       return result;
     }
+  }
+  // Over the road: the bottom edge at the centre's depth (b, above) higher
+  // than max_height_m above the ground.
+  if (options.max_height_m > 0 && geometry.rig().camera_height_m &&
+      b.y() > options.max_height_m - *geometry.rig().camera_height_m) {
+    result.status = RangeStatus::kOutsideWorld;
+    return result;
   }
   if (p.z() < options.min_z_m || p.z() > options.max_z_m || std::abs(p.x()) > options.max_abs_x_m ||
       p.y() > options.max_y_m ||

@@ -57,6 +57,22 @@ struct DepthMappingOptions {
   // 0.932; 2 px 1.38; 1 px 1.14, 0.932; 0.5 px 1.05, 0.928 (the vehicle
   // 1.00 -> 0.98). 0: off.
   double below_ground_px = 1.0;
+  // The world limit over the road (A.4's y limit, from above; needs the
+  // rig's camera_height_m): a window whose bottom edge lies higher than
+  // this above the ground plane is outside the world. Nothing that high
+  // over the road stands in a vehicle's way - road vehicles are at most
+  // about 4 m tall and bridges clear 4.5 m - while what is up there at
+  // 160x120 is mostly tree crowns and the sky between them, whose band
+  // matches at the trees' disparity (a phantom: a patch of sky reported
+  // at the trees' range). A sign stands at 2-2.75 m, a truck's box is on
+  // its wheels. The Stop&Go baseline crops at 6 m above the rig
+  // (stopgo::ValidationOptions::max_y_m). Measured (seeds 1-3 at 160x120
+  // with each seed's calibrated rig; phantoms per frame): off 0.37; 6 m
+  // 0.27; 4.5 m 0.17; 3.5 m 0.13; every target's confidence and error the
+  // same at each (the mean of targets 0.969). The hd drive: 3.08 off, 1.03
+  // at 4.5 m, 0.67 at 3.5 m, confidences and errors the same. 4.5 m keeps
+  // whatever a road vehicle can hit. <= 0: off.
+  double max_height_m = 4.5;
   std::string Check() const;
 };
 

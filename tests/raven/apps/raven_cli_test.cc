@@ -87,9 +87,10 @@ TEST(RavenCli, RunWritesOneLinePerFrame) {
 
 // The second colour fits (--second-fit-px), the interior test
 // (--interior-test), the face boxes (--hybrid-extension), the faint fits
-// (--faint-fit) and the low-contrast windows (--low-contrast-windows) are
-// wired to the pipeline: turning each off changes what three frames of the
-// raven drive give; bad values are usage errors.
+// (--faint-fit), the low-contrast windows (--low-contrast-windows) and the
+// world limit over the road (--max-height-m) are wired to the pipeline:
+// turning each off changes what three frames of the raven drive give; bad
+// values are usage errors.
 TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   testing::TempDir dir;
   ASSERT_EQ(RunRaven("simulate --scenario raven --frames 3 --quiet --out " + (dir / "seq")).exit_status, 0);
@@ -108,12 +109,13 @@ TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   ASSERT_EQ(defaults.size(), 3u);
   EXPECT_NE(objects("--second-fit-px 0"), defaults);
   // The interior test's rejections on these frames are windows on nothing
-  // conspicuous, which are not corresponded by default.
-  EXPECT_NE(objects("--low-contrast-windows keep --interior-test off"),
-            objects("--low-contrast-windows keep"));
+  // conspicuous or high over the road, which the defaults drop before it.
+  EXPECT_NE(objects("--low-contrast-windows keep --max-height-m 0 --interior-test off"),
+            objects("--low-contrast-windows keep --max-height-m 0"));
   EXPECT_NE(objects("--hybrid-extension -1"), defaults);
   EXPECT_NE(objects("--faint-fit 0"), defaults);
   EXPECT_NE(objects("--low-contrast-windows keep"), defaults);
+  EXPECT_NE(objects("--max-height-m 0"), defaults);
   EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25 --faint-fit 0.6 "
                     "--low-contrast-windows drop"),
             defaults);
@@ -122,6 +124,7 @@ TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --hybrid-extension 20").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --faint-fit 1").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --low-contrast-windows maybe").exit_status, 2);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --max-height-m -1").exit_status, 2);
 }
 
 // CONTRACT: OpenCV stereo_calib's intrinsics.yml + extrinsics.yml, given

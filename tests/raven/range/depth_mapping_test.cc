@@ -114,6 +114,38 @@ TEST(DepthMapping, NothingStandsUnderTheRoad) {
   EXPECT_TRUE(MapWindow(ViewAngleStereo(unknown), standing(ground_row), d / 2, {}).ok());
 }
 
+// Nothing whose bottom edge is more than max_height_m (4.5 m) over the road
+// is in a vehicle's way: a window 5 m up (a tree crown, the sky between two
+// crowns) is outside the world, one 4 m up is kept, and so is a tall object
+// standing on the road, whatever its top.
+TEST(DepthMapping, NothingHighOverTheRoadIsInTheWay) {
+  const Rig rig = ThesisRig();
+  const ViewAngleStereo geometry(rig);
+  const double z = 10.0, d = Fx(rig) * rig.baseline_m / z;
+  const double cy = 0.5 * (rig.image_height - 1);
+  // A window 6 px tall whose bottom edge (pixel edge) is `height` metres
+  // above the ground at 10 m.
+  const auto at_height = [&](double height) {
+    const double bottom_edge = cy - (height - 1.5) * Fy(rig) / z;
+    return cv::Rect2d(60, bottom_edge + 0.5 - 6, 6, 6);
+  };
+  EXPECT_EQ(MapWindow(geometry, at_height(5.0), d, {}).status, RangeStatus::kOutsideWorld);
+  EXPECT_TRUE(MapWindow(geometry, at_height(4.0), d, {}).ok());
+  const double ground_row = cy + 1.5 * Fy(rig) / z;
+  const cv::Rect2d tall(60, ground_row - 100, 6, 100);  // 6 m tall, standing on the road
+  EXPECT_TRUE(MapWindow(geometry, tall, d, {}).ok());
+  DepthMappingOptions off;
+  off.max_height_m = 0;
+  EXPECT_TRUE(MapWindow(geometry, at_height(5.0), d, off).ok());
+  DepthMappingOptions higher;
+  higher.max_height_m = 6;
+  EXPECT_TRUE(MapWindow(geometry, at_height(5.0), d, higher).ok());
+  // Without a known camera height there is no road to be over.
+  Rig unknown = rig;
+  unknown.camera_height_m.reset();
+  EXPECT_TRUE(MapWindow(ViewAngleStereo(unknown), at_height(5.0), d, {}).ok());
+}
+
 TEST(DepthMapping, OptionsCheckNamesTheField) {
   DepthMappingOptions o;
   o.max_z_m = 0.1;
@@ -124,6 +156,9 @@ TEST(DepthMapping, OptionsCheckNamesTheField) {
   DepthMappingOptions g;
   g.below_ground_px = -1;
   EXPECT_NE(g.Check().find("below_ground_px"), std::string::npos);
+  DepthMappingOptions h;
+  h.max_height_m = std::nan("");
+  EXPECT_NE(h.Check().find("max_height_m"), std::string::npos);
 }
 
 }  // namespace
