@@ -225,13 +225,14 @@ Command AddRunCommand(CLI::App& root) {
                   "this ratio x that contrast (a faint far sign, which the fill at the tolerance "
                   "runs into its background), and that region's box is ranged beside the fit "
                   "when it lies within 3 px of the window (default 0.6; 0: off; on the raven "
-                  "drives yield confidence 0.95 against 0.88 off, phantoms 0.43 against 0.39 a frame)")
+                  "drives the targets' confidence 0.969 against 0.955 off, yield 0.95 against 0.88, "
+                  "phantoms 0.17 against 0.16 a frame)")
       ->check(CLI::Range(0.0, 0.99));
   app->add_option("--low-contrast-windows", flags->low_contrast_windows,
                   "--fit-windows: zoom windows on nothing conspicuous (no pixel stands out from "
                   "the colours around the window: road, lawn, sky, facade) are dropped before "
-                  "correspondence, or kept (default drop: on the raven drives 0.37 phantoms a "
-                  "frame against 0.43 kept, the targets' confidence 0.969 against 0.970)")
+                  "correspondence, or kept (default drop: on the raven drives 0.17 phantoms a "
+                  "frame against 0.22 kept, the targets' confidence 0.969 against 0.970)")
       ->check(CLI::IsMember({"drop", "keep"}));
   app->add_option("--merge", flags->merge,
                   "Overlapping zoom windows: union (3.5) | keep-largest (4.5.1) | none (default: on the raven drive confidence 0.05 union, 0.17 keep-largest, 0.32 none)")

@@ -164,7 +164,9 @@ struct WindowFitOptions {
   // reach bound 0.44 phantoms; as the only tolerance of every fit (no box
   // beside the fit) 0.50; as the second fits' only one, yield 0.93 but
   // crosswalk 0.92 (the second fits at `tolerance` that found it lost).
-  // BM_Pipeline: 160x120 +7 %, hd +2 %.
+  // BM_Pipeline: 160x120 +7 %, hd +2 %. With the later defaults (low-
+  // contrast windows dropped, the world limit over the road): off 0.955
+  // (yield 0.88, crosswalk 0.92), 0.16 phantoms; 0.6 0.969, 0.17.
   double faint_tolerance_ratio = 0.6;
   int faint_reach_px = 3;
   int faint_min_side_px = 2;

@@ -107,7 +107,9 @@ struct RavenPipelineOptions {
   // Dropping the unbounded windows as well: 0.34 at 160x120 but hd
   // merge-left 0.97 -> 0.94 (a near sign larger than the largest search
   // region is found by its unfitted pieces); the too-small and
-  // edge-unsupported ones as well: 0.35, 0.963.
+  // edge-unsupported ones as well: 0.35, 0.963. With the world limit over
+  // the road (DepthMappingOptions::max_height_m): kept 0.970, 0.22;
+  // dropped 0.969, 0.17.
   bool correspond_low_contrast_windows = false;
   // Windows that overlap a window with more features by at least this
   // intersection over union are dropped before correspondence (0: keep all).
