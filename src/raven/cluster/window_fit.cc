@@ -450,7 +450,7 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
       const int m = o.faint_reach_px;
       const cv::Rect reach(window.x - m, window.y - m, window.width + 2 * m, window.height + 2 * m);
       // Filled only one pixel past the reach: a region (plain or hybrid)
-      // getting there would not be kept, and S is up to four times larger.
+      // getting there would not be kept, and S is several times larger.
       const cv::Rect near(reach.x - 1, reach.y - 1, reach.width + 2, reach.height + 2);
       const RegionFit faint = fit_region(static_cast<int>(std::floor(t * t)), near & s, /*bounded=*/true);
       const auto kept = [&](const cv::Rect& r) {
