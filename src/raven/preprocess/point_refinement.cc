@@ -452,8 +452,8 @@ void SplatTemplate(const uint8_t* a, size_t a_step, int side, uint8_t* splat) {
 // of [lo, lo + n): sad[d - lo] = sum |a[i][j] - b[i][j + d - lo]|,
 // vectorised across disparities (16 at a time), each block's sums kept in
 // registers over the whole patch. `splat`: SplatTemplate's.
-void SadOverDisparities(const uint8_t* splat, const uint8_t* b, size_t b_step, int side, int n,
-                        uint16_t* sad) {
+void SadOverDisparities(const uint8_t*, size_t, const uint8_t* splat, const uint8_t* b, size_t b_step,
+                        int side, int n, uint16_t* sad) {
 #if CV_SIMD128
   // Whole vectors only: the buffers are padded (kSadPad) past n.
   for (int d = 0; d < n; d += 16) {
@@ -488,8 +488,9 @@ void SadOverDisparities(const uint8_t* splat, const uint8_t* b, size_t b_step, i
 // 32 disparities at a time. The 16-bit sums come out of the byte unpacks
 // lane-interleaved (lo: d 0-7 and 16-23, hi: 8-15 and 24-31) and are put
 // back in order at the store.
-RAVEN_TARGET_AVX2 void SadOverDisparitiesAvx2(const uint8_t* splat, const uint8_t* b, size_t b_step,
-                                              int side, int n, uint16_t* sad) {
+RAVEN_TARGET_AVX2 void SadOverDisparitiesAvx2(const uint8_t*, size_t, const uint8_t* splat,
+                                              const uint8_t* b, size_t b_step, int side, int n,
+                                              uint16_t* sad) {
   const __m256i zero = _mm256_setzero_si256();
   for (int d = 0; d < n; d += 32) {
     __m256i lo = zero, hi = zero;
@@ -506,6 +507,44 @@ RAVEN_TARGET_AVX2 void SadOverDisparitiesAvx2(const uint8_t* splat, const uint8_
     }
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(sad + d), _mm256_permute2x128_si256(lo, hi, 0x20));
     _mm256_storeu_si256(reinterpret_cast<__m256i*>(sad + d + 16), _mm256_permute2x128_si256(lo, hi, 0x31));
+  }
+}
+#endif
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// 7x7 templates, 16 disparities at a time by the multiple-SAD instruction:
+// per template row, one vpmpsadbw per 4-pixel block gives a block's SAD at 8
+// consecutive disparities in each 128-bit lane (the high lane 8 further
+// on). The second block is columns 4-7 with the template's column 7 set to
+// zero, which adds the left pixel under it, |0 - L| = L: that sum is kept
+// apart and subtracted, so the result is the 7x7 SAD exactly, the portable
+// kernels' bit for bit, at about a third of the instructions.
+RAVEN_TARGET_AVX2 void SadOverDisparities7Mpsadbw(const uint8_t* a, size_t a_step, const uint8_t*,
+                                                  const uint8_t* b, size_t b_step, int, int n,
+                                                  uint16_t* sad) {
+  constexpr int side = 7;
+  // Each template row's 8 bytes in one load (column 7 exists: candidates
+  // lie r + 1 pixels inside the image), column 7 then cleared.
+  __m256i rows[side];
+  const __m256i keep7 = _mm256_set1_epi64x(0x00ffffffffffffffLL);
+  for (int i = 0; i < side; ++i)
+    rows[i] = _mm256_and_si256(
+        _mm256_broadcastq_epi64(_mm_loadl_epi64(reinterpret_cast<const __m128i*>(a + static_cast<size_t>(i) * a_step))),
+        keep7);
+  for (int d = 0; d < n; d += 16) {
+    __m256i sum = _mm256_setzero_si256(), extra = sum;
+    for (int i = 0; i < side; ++i) {
+      const uint8_t* br = b + static_cast<size_t>(i) * b_step + d;
+      // Low lane: bytes d..d+15; high lane: d+8..d+23.
+      const __m256i x = _mm256_permute4x64_epi64(
+          _mm256_loadu_si256(reinterpret_cast<const __m256i*>(br)), 0x94);
+      sum = _mm256_add_epi16(sum, _mm256_mpsadbw_epu8(x, rows[i], 0x00));
+      // a offset 4, template block 1 (bytes 4-7), in both lanes.
+      sum = _mm256_add_epi16(sum, _mm256_mpsadbw_epu8(x, rows[i], 0x2d));
+      extra = _mm256_add_epi16(
+          extra, _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(br + 7))));
+    }
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(sad + d), _mm256_sub_epi16(sum, extra));
   }
 }
 #endif
@@ -541,15 +580,26 @@ int MinimumIndex(const uint16_t* v, int n) {
   return static_cast<int>(std::find(v, v + n, lowest) - v);
 }
 
-using SadFn = void (*)(const uint8_t*, const uint8_t*, size_t, int, int, uint16_t*);
+// The SAD kernels' arguments: the template and its step, its splat
+// (SplatTemplate; the 16-lane kernels read only it), the left rows and their
+// step, side, n, sad.
+using SadFn = void (*)(const uint8_t*, size_t, const uint8_t*, const uint8_t*, size_t, int, int,
+                       uint16_t*);
 
-SadFn ChooseSad(bool avx2) {
+// The kernel, and whether it reads the splat.
+struct SadKernel {
+  SadFn fn;
+  bool splat;
+};
+SadKernel ChooseSad(bool avx2, int side) {
 #ifdef RAVEN_HAVE_AVX2_TARGET
-  if (avx2) return SadOverDisparitiesAvx2;
+  if (avx2 && side == 7) return {SadOverDisparities7Mpsadbw, false};
+  if (avx2) return {SadOverDisparitiesAvx2, true};
 #else
   (void)avx2;
+  (void)side;
 #endif
-  return SadOverDisparities;
+  return {SadOverDisparities, true};
 }
 
 }  // namespace
@@ -580,7 +630,7 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
   ws.tasks.clear();
   // +32: the vector loops fill whole vectors past the range's end.
   ws.sad.resize(static_cast<size_t>(dmax - dmin + 1) + 32);
-  const SadFn sad_over_disparities = ChooseSad(ws.avx2);
+  const SadKernel sad_kernel = ChooseSad(ws.avx2, side);
   ws.splat.resize(static_cast<size_t>(side) * side * 16);
 
   for (PointCandidate& c : ws.candidates) {
@@ -610,13 +660,13 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
     int best_d = 0, best_row = predicted_row;
     double best_frac = 0;
     unsigned best_sad = std::numeric_limits<unsigned>::max(), second = best_sad;
-    SplatTemplate(ws.right_green.ptr<uint8_t>(by - r) + bx - r, ws.right_green.step[0], side,
-                  ws.splat.data());
+    const uint8_t* const tmpl = ws.right_green.ptr<uint8_t>(by - r) + bx - r;
+    if (sad_kernel.splat) SplatTemplate(tmpl, ws.right_green.step[0], side, ws.splat.data());
     for (int row0 = predicted_row - rows_around; row0 <= predicted_row + rows_around; ++row0) {
       if (row0 - r < 0 || row0 + r > H - 1) continue;
       // Lanes past hi read the padding: their sums are never looked at.
-      sad_over_disparities(ws.splat.data(), L.ptr<uint8_t>(row0 - r) + bx - r + lo, L.step[0], side, n,
-                         ws.sad.data());
+      sad_kernel.fn(tmpl, ws.right_green.step[0], ws.splat.data(), L.ptr<uint8_t>(row0 - r) + bx - r + lo,
+                    L.step[0], side, n, ws.sad.data());
       // The minimum (first on ties) and the best outside +-1 of it.
       const uint16_t* sad = ws.sad.data();
       const int row_best = MinimumIndex(sad, n);
