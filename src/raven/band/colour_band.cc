@@ -1,10 +1,17 @@
 #include "raven/band/colour_band.h"
 
 #include <algorithm>
+#include <cstring>
 #include <limits>
 #include <stdexcept>
 
 #include <opencv2/core/hal/intrin.hpp>
+
+#include "raven/core/cpu_features.h"
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+#include <immintrin.h>
+#endif
 
 namespace raven {
 namespace {
@@ -35,6 +42,99 @@ void VerticalColourBand(const cv::Mat& image, const cv::Rect& strip, ColourBand&
     band.b[i] = static_cast<float>(sb) * scale;
     band.g[i] = static_cast<float>(sg) * scale;
     band.r[i] = static_cast<float>(sr) * scale;
+  }
+}
+
+namespace {
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// The weighted sums of one strip row, 32 interleaved bytes a step: per
+// channel, a byte multiply-add against that channel's weights (zero on the
+// other channels' bytes) gives 16-bit pair sums (at most 2 x 255 x 64, no
+// saturation), added up in 32-bit lanes. `wb`, `wg`, `wr`: the weights per
+// byte, `chunks` x 32 of them; `p` readable for as many bytes.
+RAVEN_TARGET_AVX2 void WeightedRowSumsAvx2(const uint8_t* p, const uint8_t* wb, const uint8_t* wg,
+                                           const uint8_t* wr, int chunks, int64_t out[3]) {
+  const __m256i ones = _mm256_set1_epi16(1);
+  __m256i sb = _mm256_setzero_si256(), sg = sb, sr = sb;
+  for (int t = 0; t < chunks; ++t) {
+    const __m256i x = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p + 32 * t));
+    const __m256i vb = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(wb + 32 * t));
+    const __m256i vg = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(wg + 32 * t));
+    const __m256i vr = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(wr + 32 * t));
+    sb = _mm256_add_epi32(sb, _mm256_madd_epi16(_mm256_maddubs_epi16(x, vb), ones));
+    sg = _mm256_add_epi32(sg, _mm256_madd_epi16(_mm256_maddubs_epi16(x, vg), ones));
+    sr = _mm256_add_epi32(sr, _mm256_madd_epi16(_mm256_maddubs_epi16(x, vr), ones));
+  }
+  // The three totals at once: pairwise adds leave lane 0 = b, 1 = g, 2 = r
+  // of each half.
+  const __m256i bg = _mm256_hadd_epi32(sb, sg), rr = _mm256_hadd_epi32(sr, sr);
+  const __m256i q = _mm256_hadd_epi32(bg, rr);  // per half: b, g, r, r
+  const __m128i s = _mm_add_epi32(_mm256_castsi256_si128(q), _mm256_extracti128_si256(q, 1));
+  out[0] = _mm_cvtsi128_si32(s);
+  out[1] = _mm_extract_epi32(s, 1);
+  out[2] = _mm_extract_epi32(s, 2);
+}
+#endif
+
+}  // namespace
+
+void WeightedVerticalColourBand(const cv::Mat& image, const cv::Rect& strip,
+                                std::span<const uint8_t> weights, ColourBand& band, bool use_avx2) {
+  CheckImageAndRect(image, strip, "WeightedVerticalColourBand");
+  if (static_cast<int>(weights.size()) != strip.width)
+    throw std::invalid_argument("WeightedVerticalColourBand: one weight per column of the strip");
+  int64_t weight_sum = 0;
+  for (const uint8_t w : weights) {
+    if (w > 64) throw std::invalid_argument("WeightedVerticalColourBand: weights must be at most 64");
+    weight_sum += w;
+  }
+  if (weight_sum == 0) throw std::invalid_argument("WeightedVerticalColourBand: all weights zero");
+  band.resize(strip.height);
+  const float scale = static_cast<float>(1.0 / static_cast<double>(weight_sum));
+  const auto store = [&](int i, const int64_t s[3]) {
+    band.b[i] = static_cast<float>(s[0]) * scale;
+    band.g[i] = static_cast<float>(s[1]) * scale;
+    band.r[i] = static_cast<float>(s[2]) * scale;
+  };
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (use_avx2 && CpuHasAvx2Fma()) {
+    // Per-byte weights of each channel, whole 32-byte chunks (zero past the
+    // strip); a row whose last chunk would read past the image is copied
+    // into a zero-padded buffer first.
+    const int bytes = 3 * strip.width, chunks = (bytes + 31) / 32;
+    thread_local std::vector<uint8_t> w3, row;
+    w3.assign(static_cast<size_t>(3) * 32 * chunks, 0);
+    for (int k = 0; k < strip.width; ++k)
+      for (int c = 0; c < 3; ++c) w3[static_cast<size_t>(c) * 32 * chunks + 3 * k + c] = weights[k];
+    row.assign(static_cast<size_t>(32) * chunks, 0);
+    const uint8_t* const wb = w3.data();
+    const uint8_t* const wg = wb + 32 * chunks;
+    const uint8_t* const wr = wg + 32 * chunks;
+    for (int i = 0; i < strip.height; ++i) {
+      const uint8_t* p = image.ptr<uint8_t>(strip.y + i) + 3 * strip.x;
+      if (p + 32 * chunks > image.dataend) {
+        std::memcpy(row.data(), p, bytes);
+        p = row.data();
+      }
+      int64_t s[3];
+      WeightedRowSumsAvx2(p, wb, wg, wr, chunks, s);
+      store(i, s);
+    }
+    return;
+  }
+#else
+  (void)use_avx2;
+#endif
+  for (int i = 0; i < strip.height; ++i) {
+    const uint8_t* p = image.ptr<uint8_t>(strip.y + i) + 3 * strip.x;
+    int64_t s[3] = {0, 0, 0};
+    for (int k = 0; k < strip.width; ++k, p += 3) {
+      s[0] += weights[k] * p[0];
+      s[1] += weights[k] * p[1];
+      s[2] += weights[k] * p[2];
+    }
+    store(i, s);
   }
 }
 

@@ -13,6 +13,8 @@
 #pragma once
 
 #include <cmath>
+#include <cstdint>
+#include <span>
 #include <string>
 #include <vector>
 
@@ -37,6 +39,16 @@ struct ColourBand {
 // capacity reused). Throws std::invalid_argument when the image is not
 // CV_8UC3 or the strip is empty or outside the image.
 void VerticalColourBand(const cv::Mat& image, const cv::Rect& strip, ColourBand& band);
+
+// The same with column weights: band[i] is the weighted mean colour of row
+// strip.y + i, column strip.x + k weighing weights[k] (one per column of the
+// strip, each at most 64, not all zero) - a taper across the strip
+// (registration, 3.4). The sums are exact integers: the AVX2 path (byte
+// multiply-adds, when the CPU has AVX2 and use_avx2) and the scalar loop
+// give the same band bit for bit.
+void WeightedVerticalColourBand(const cv::Mat& image, const cv::Rect& strip,
+                                std::span<const uint8_t> weights, ColourBand& band,
+                                bool use_avx2 = true);
 
 // Horizontal colour band of a window: band[i] is the mean colour of column
 // window.x + i over the window's rows.

@@ -107,6 +107,28 @@ void CombineSubBands(const ColourBand* sub, const int* sub_x0, int count, int x1
   }
 }
 
+// CombineSubBands's weights (slope 0) per column of the strip, as
+// WeightedVerticalColourBand takes them: each sub-strip's taper, the
+// largest 64, none below 1 (all 64 without the taper). A column weighs
+// taper_j / total in CombineSubBands, so the bands agree to the weights'
+// rounding.
+void StripColumnWeights(const int* sub_x0, int count, int x1, bool taper, std::vector<uint8_t>& out) {
+  out.assign(static_cast<size_t>(x1 - sub_x0[0]), 64);
+  if (!taper) return;
+  const double span = x1 - sub_x0[0];
+  double largest = 0;
+  for (int j = 0; j < count; ++j) {
+    const int a = sub_x0[j], b = (j + 1 < count) ? sub_x0[j + 1] : x1;
+    largest = std::max(largest, TaperAt((0.5 * (a + b) - sub_x0[0]) / span));
+  }
+  for (int j = 0; j < count; ++j) {
+    const int a = sub_x0[j], b = (j + 1 < count) ? sub_x0[j + 1] : x1;
+    const double t = TaperAt((0.5 * (a + b) - sub_x0[0]) / span);
+    const auto q = static_cast<uint8_t>(std::clamp<long>(std::lround(64.0 * t / largest), 1, 64));
+    std::fill(out.begin() + (a - sub_x0[0]), out.begin() + (b - sub_x0[0]), q);
+  }
+}
+
 // Keys cubic (a = -1/2) interpolation of one plane at a fractional index,
 // clamped to the ends, and its derivative.
 inline void CubicAt(const float* v, int n, double x, double& value, double& slope) {
@@ -290,11 +312,17 @@ void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
   for (int k = 0; k < strips; ++k)
     sub = std::min(sub, (k + 1) * width / strips - k * width / strips);
   sub = std::max(sub, 1);
-  ws.left_sub.resize(static_cast<size_t>(strips) * sub);
-  ws.right_sub.resize(ws.left_sub.size());
+  // With no refinement passes the strips' bands are all that is needed:
+  // each read in one pass with its sub-strips' taper as column weights
+  // (WeightedVerticalColourBand). The passes re-read the left sub-strip
+  // bands along the roll, so then those are kept.
+  const bool direct = options.refine_passes == 0;
+  const size_t sub_count = direct ? 0 : static_cast<size_t>(strips) * sub;
+  ws.left_sub.resize(sub_count);
+  ws.right_sub.resize(sub_count);
   ws.strips.resize(strips);
   std::vector<int>& x0s = ws.sub_x0;
-  x0s.resize(ws.left_sub.size());
+  x0s.resize(static_cast<size_t>(strips) * sub);
   for (int k = 0; k < strips; ++k) {
     StripShift& s = ws.strips[k];
     s = StripShift{};
@@ -305,10 +333,27 @@ void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
       const int a = s.x0 + j * (s.x1 - s.x0) / sub, b = s.x0 + (j + 1) * (s.x1 - s.x0) / sub;
       const size_t idx = static_cast<size_t>(k) * sub + j;
       x0s[idx] = a;
+      if (direct) continue;
       VerticalColourBand(left, cv::Rect(a, 0, b - a, rows), ws.left_sub[idx]);
       VerticalColourBand(right, cv::Rect(a, 0, b - a, rows), ws.right_sub[idx]);
     }
   }
+  // The strip's band, unrolled (slope 0): the sub-strips' weighted mean.
+  const auto strip_bands = [&](int k) {
+    const StripShift& s = ws.strips[k];
+    const size_t base = static_cast<size_t>(k) * sub;
+    if (!direct) {
+      CombineSubBands(&ws.right_sub[base], &x0s[base], sub, s.x1, s.centre_column, 0.0, options.taper,
+                      rows, ws.right_band);
+      CombineSubBands(&ws.left_sub[base], &x0s[base], sub, s.x1, s.centre_column, 0.0, options.taper,
+                      rows, ws.left_band);
+      return;
+    }
+    StripColumnWeights(&x0s[base], sub, s.x1, options.taper, ws.column_weights);
+    const cv::Rect strip(s.x0, 0, s.x1 - s.x0, rows);
+    WeightedVerticalColourBand(right, strip, ws.column_weights, ws.right_band);
+    WeightedVerticalColourBand(left, strip, ws.column_weights, ws.left_band);
+  };
 
   ColourCrossOptions cross;
   cross.min_shift = -max_shift;
@@ -319,11 +364,7 @@ void EstimateRegistration(const cv::Mat& left, const cv::Mat& right,
   // Pass 1: the thesis's matching of whole strips (no de-rolling).
   for (int k = 0; k < strips; ++k) {
     StripShift& s = ws.strips[k];
-    const size_t base = static_cast<size_t>(k) * sub;
-    CombineSubBands(&ws.right_sub[base], &x0s[base], sub, s.x1, s.centre_column, 0.0, options.taper, rows,
-                    ws.right_band);
-    CombineSubBands(&ws.left_sub[base], &x0s[base], sub, s.x1, s.centre_column, 0.0, options.taper, rows,
-                    ws.left_band);
+    strip_bands(k);
     const ColourCrossResult r = ColourCrossOptimize(ws.right_band, ws.left_band, cross, ws.cross);
     s.texture_levels = BandTexture(ws.right_band);
     if (!r.valid) continue;

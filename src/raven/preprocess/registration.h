@@ -50,7 +50,10 @@ struct RegistrationOptions {
   // Sub-strips per strip whose bands are kept apart so that the left band
   // can be re-read along the fitted roll (see refine_passes). 1 disables
   // de-rolling. 8 keeps each sub-strip's slant under 0.35 px at 3 degrees
-  // and 160 px wide; more costs little.
+  // and 160 px wide; more costs little. Without refine passes they are the
+  // taper's steps only, and each strip's band is read in one pass with
+  // their weights per column (WeightedVerticalColourBand: 65.7 against
+  // 85.9 us a 160x120 pair on the 126 sweep pairs, the same roll error).
   int sub_strips = 8;
   // Weight the sub-strips of each strip by a Hann taper (see TaperAt).
   bool taper = true;
@@ -166,6 +169,7 @@ struct RegistrationEstimate {
 struct RegistrationWorkspace {
   std::vector<ColourBand> left_sub, right_sub;  // per strip x sub-strip
   std::vector<int> sub_x0;                      // first column of each sub-strip
+  std::vector<uint8_t> column_weights;          // one strip's taper per column
   ColourBand left_band, right_band;
   ColourCrossWorkspace cross;
   std::vector<double> sorted;

@@ -100,6 +100,57 @@ TEST(ColourBand, RefusesBadInput) {
   EXPECT_THROW(HorizontalColourBand(colour, {0, 0, 0, 5}, band), std::invalid_argument);
 }
 
+// The weighted band is the weighted mean of each row, exactly: integer
+// sums, the AVX2 path and the scalar loop alike, also for a strip that ends
+// at the image's last byte (its rows' last chunk is read from a copy).
+TEST(ColourBand, WeightedBandsAreExactWeightedMeans) {
+  const cv::Mat image = RandomImage(37, 160, 11);
+  std::mt19937 rng(5);
+  for (const cv::Rect strip : {cv::Rect(0, 0, 53, 37), cv::Rect(106, 3, 54, 34), cv::Rect(150, 0, 10, 37),
+                               cv::Rect(7, 5, 1, 20)}) {
+    std::vector<uint8_t> w(strip.width);
+    for (auto& v : w) v = static_cast<uint8_t>(rng() % 65);
+    w[0] = 64;  // not all zero
+    ColourBand fast, scalar;
+    WeightedVerticalColourBand(image, strip, w, fast, /*use_avx2=*/true);
+    WeightedVerticalColourBand(image, strip, w, scalar, /*use_avx2=*/false);
+    ASSERT_EQ(fast.size(), strip.height);
+    double total = 0;
+    for (uint8_t v : w) total += v;
+    for (int i = 0; i < strip.height; ++i) {
+      EXPECT_EQ(fast.b[i], scalar.b[i]);
+      EXPECT_EQ(fast.g[i], scalar.g[i]);
+      EXPECT_EQ(fast.r[i], scalar.r[i]);
+      double sum[3] = {0, 0, 0};
+      for (int k = 0; k < strip.width; ++k)
+        for (int c = 0; c < 3; ++c) sum[c] += w[k] * image.at<cv::Vec3b>(strip.y + i, strip.x + k)[c];
+      EXPECT_NEAR(fast.b[i], sum[0] / total, 1e-4);
+      EXPECT_NEAR(fast.g[i], sum[1] / total, 1e-4);
+      EXPECT_NEAR(fast.r[i], sum[2] / total, 1e-4);
+    }
+  }
+  // Equal weights: the plain band.
+  const cv::Rect strip(20, 0, 40, 37);
+  ColourBand plain, equal;
+  VerticalColourBand(image, strip, plain);
+  WeightedVerticalColourBand(image, strip, std::vector<uint8_t>(40, 64), equal);
+  for (int i = 0; i < strip.height; ++i) EXPECT_NEAR(equal.g[i], plain.g[i], 1e-4);
+}
+
+TEST(ColourBand, WeightedBandRefusesBadWeights) {
+  const cv::Mat image = RandomImage(8, 8, 1);
+  ColourBand band;
+  const cv::Rect strip(0, 0, 4, 8);
+  EXPECT_THROW(WeightedVerticalColourBand(image, strip, std::vector<uint8_t>(3, 1), band),
+               std::invalid_argument);
+  EXPECT_THROW(WeightedVerticalColourBand(image, strip, std::vector<uint8_t>(4, 0), band),
+               std::invalid_argument);
+  EXPECT_THROW(WeightedVerticalColourBand(image, strip, std::vector<uint8_t>(4, 65), band),
+               std::invalid_argument);
+  EXPECT_THROW(WeightedVerticalColourBand(image, cv::Rect(6, 0, 4, 8), std::vector<uint8_t>(4, 1), band),
+               std::invalid_argument);
+}
+
 TEST(ColourCross, FindsAWholeSampleShiftWithZeroError) {
   const ColourBand a = BandFromFunction(40, 0, Smooth);
   const ColourBand b = BandFromFunction(120, 17, Smooth);  // b[i + 17] == a[i]
