@@ -218,6 +218,78 @@ void ExtractGreen(const cv::Mat& bgr, cv::Mat& green) {
   }
 }
 
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// The same by byte shuffles (the baseline build's deinterleave has none):
+// 16 pixels' green bytes are bytes 1, 4, .., 46 of their 48, gathered from
+// the three 16-byte loads into 5 + 6 + 5 output bytes.
+RAVEN_TARGET_AVX2 void ExtractGreenAvx2(const cv::Mat& bgr, cv::Mat& green) {
+  const __m128i m0 = _mm_setr_epi8(1, 4, 7, 10, 13, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
+  const __m128i m1 = _mm_setr_epi8(-1, -1, -1, -1, -1, 0, 3, 6, 9, 12, 15, -1, -1, -1, -1, -1);
+  const __m128i m2 = _mm_setr_epi8(-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 2, 5, 8, 11, 14);
+  for (int y = 0; y < bgr.rows; ++y) {
+    const uint8_t* p = bgr.ptr<uint8_t>(y);
+    uint8_t* g = green.ptr<uint8_t>(y);
+    int x = 0;
+    for (; x + 16 <= bgr.cols; x += 16) {
+      const uint8_t* q = p + 3 * x;
+      const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q));
+      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q + 16));
+      const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q + 32));
+      const __m128i out = _mm_or_si128(_mm_or_si128(_mm_shuffle_epi8(a, m0), _mm_shuffle_epi8(b, m1)),
+                                       _mm_shuffle_epi8(c, m2));
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(g + x), out);
+    }
+    for (; x < bgr.cols; ++x) g[x] = p[3 * x + 1];
+  }
+}
+#endif
+
+// One row of the candidate search (PrepareRegistrationPoints): each column's
+// score, the weaker of its two central differences, and the column's best
+// score so far with the first row reaching it. Columns 1 .. W-2.
+void UpdateColumnMaxima(const uint8_t* row, const uint8_t* up, const uint8_t* down, int W, int y,
+                        uint8_t* best, uint16_t* best_row) {
+  for (int x = 1; x < W - 1; ++x) {
+    const auto score =
+        static_cast<uint8_t>(std::min(std::abs(row[x + 1] - row[x - 1]), std::abs(down[x] - up[x])));
+    // Branch-free, so that the compiler vectorises it.
+    const bool better = score > best[x];
+    best[x] = better ? score : best[x];
+    best_row[x] = better ? static_cast<uint16_t>(y) : best_row[x];
+  }
+}
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+RAVEN_TARGET_AVX2 inline __m256i Load32(const uint8_t* p) {
+  return _mm256_loadu_si256(reinterpret_cast<const __m256i*>(p));
+}
+
+// The same, 32 columns a step.
+RAVEN_TARGET_AVX2 void UpdateColumnMaximaAvx2(const uint8_t* row, const uint8_t* up, const uint8_t* down,
+                                              int W, int y, uint8_t* best, uint16_t* best_row) {
+  const __m256i row_index = _mm256_set1_epi16(static_cast<short>(y));
+  int x = 1;
+  for (; x + 32 <= W - 1; x += 32) {
+    const __m256i l = Load32(row + x - 1), r = Load32(row + x + 1), u = Load32(up + x), d = Load32(down + x);
+    const __m256i gx = _mm256_or_si256(_mm256_subs_epu8(l, r), _mm256_subs_epu8(r, l));
+    const __m256i gy = _mm256_or_si256(_mm256_subs_epu8(u, d), _mm256_subs_epu8(d, u));
+    const __m256i score = _mm256_min_epu8(gx, gy), b = Load32(best + x);
+    // All-ones bytes where the score beats the column's best (not <=),
+    // widened to all-ones words by sign extension.
+    const __m256i not_better = _mm256_cmpeq_epi8(_mm256_max_epu8(score, b), b);
+    const __m256i better = _mm256_xor_si256(not_better, _mm256_set1_epi8(-1));
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(best + x), _mm256_max_epu8(score, b));
+    const __m256i lo = _mm256_cvtepi8_epi16(_mm256_castsi256_si128(better));
+    const __m256i hi = _mm256_cvtepi8_epi16(_mm256_extracti128_si256(better, 1));
+    __m256i* br = reinterpret_cast<__m256i*>(best_row + x);
+    _mm256_storeu_si256(br, _mm256_blendv_epi8(_mm256_loadu_si256(br), row_index, lo));
+    _mm256_storeu_si256(br + 1, _mm256_blendv_epi8(_mm256_loadu_si256(br + 1), row_index, hi));
+  }
+  // The rest as the portable loop does them.
+  if (x < W - 1) UpdateColumnMaxima(row + x - 1, up + x - 1, down + x - 1, W - x + 1, y, best + x - 1, best_row + x - 1);
+}
+#endif
+
 // The template of a candidate, built when a round first needs it (a
 // candidate whose SAD match fails never does): the right image turned by
 // -roll about the point, T'(o) = T(R^-1 o), so that the left patch can be
@@ -334,6 +406,8 @@ void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double
                                const PointRefinementOptions& o, PointRefinementWorkspace& ws) {
   if (left.type() != CV_8UC3 || right.type() != CV_8UC3 || left.size() != right.size())
     throw std::invalid_argument("PrepareRegistrationPoints: need two CV_8UC3 images of one size");
+  if (left.rows > 65535 || left.cols > 65535)  // the candidate search keeps rows and columns in 16 bits
+    throw std::invalid_argument("PrepareRegistrationPoints: images larger than 65535 pixels a side");
   if (const std::string e = o.Check(); !e.empty())
     throw std::invalid_argument("PointRefinementOptions." + e);
   const int W = right.cols, H = right.rows, r = o.patch_radius, side = 2 * r + 1;
@@ -349,12 +423,20 @@ void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double
   ws.left_padded.colRange(left.cols, left.cols + pad).setTo(0);
   ws.left_green = ws.left_padded.colRange(0, left.cols);
   ws.right_green.create(right.size(), CV_8UC1);
-  ExtractGreen(left, ws.left_green);
-  ExtractGreen(right, ws.right_green);
+  ws.avx2 = o.use_avx2 && CpuHasAvx2Fma();
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (ws.avx2) {
+    ExtractGreenAvx2(left, ws.left_green);
+    ExtractGreenAvx2(right, ws.right_green);
+  } else
+#endif
+  {
+    ExtractGreen(left, ws.left_green);
+    ExtractGreen(right, ws.right_green);
+  }
   ws.candidates.clear();
   ws.rounds = 0;
   ws.last_valid = false;
-  ws.avx2 = o.use_avx2 && CpuHasAvx2Fma();
   const cv::Mat& R = ws.right_green;
   const size_t cells = static_cast<size_t>(o.grid_rows) * o.grid_cols;
   const size_t area = static_cast<size_t>(side) * lanes;
@@ -374,53 +456,41 @@ void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double
   // cell rows, the gradient score of each row is computed 16 pixels at a
   // time and kept per column as its maximum and the first row reaching it;
   // then each cell takes the best of its columns.
-  ws.score.assign(W, 0);
-  ws.best_score.assign(W, 0);
-  ws.best_row.assign(W, 0);
+  // +32: the vector loop's stores of a row's last columns stay inside.
+  ws.best_score.assign(W + 32, 0);
+  ws.best_row.assign(W + 32, 0);
   for (int gr = 0; gr < o.grid_rows; ++gr) {
     const int y0 = std::max(margin, gr * H / o.grid_rows);
     const int y1 = std::min(H - margin - 1, (gr + 1) * H / o.grid_rows);
     // A column that never beats 0 keeps the band's first row: the first
     // row reaching its maximum.
     std::fill(ws.best_score.begin(), ws.best_score.end(), uint8_t{0});
-    std::fill(ws.best_row.begin(), ws.best_row.end(), y0);
+    std::fill(ws.best_row.begin(), ws.best_row.end(), static_cast<uint16_t>(y0));
     for (int y = y0; y < y1; ++y) {
-      const uint8_t* row = R.ptr<uint8_t>(y);
-      const uint8_t* up = R.ptr<uint8_t>(y - 1);
-      const uint8_t* down = R.ptr<uint8_t>(y + 1);
-      uint8_t* sc = ws.score.data();
-      int x = 1;
-#if CV_SIMD128
-      for (; x + 16 <= W - 1; x += 16) {
-        const cv::v_uint8x16 gx = cv::v_absdiff(cv::v_load(row + x + 1), cv::v_load(row + x - 1));
-        const cv::v_uint8x16 gy = cv::v_absdiff(cv::v_load(down + x), cv::v_load(up + x));
-        cv::v_store(sc + x, cv::v_min(gx, gy));
+#ifdef RAVEN_HAVE_AVX2_TARGET
+      if (ws.avx2) {
+        UpdateColumnMaximaAvx2(R.ptr<uint8_t>(y), R.ptr<uint8_t>(y - 1), R.ptr<uint8_t>(y + 1), W, y,
+                               ws.best_score.data(), ws.best_row.data());
+        continue;
       }
 #endif
-      for (; x < W - 1; ++x)
-        sc[x] = static_cast<uint8_t>(
-            std::min(std::abs(row[x + 1] - row[x - 1]), std::abs(down[x] - up[x])));
-      // Branch-free, so that the compiler vectorises it.
-      uint8_t* bs = ws.best_score.data();
-      int* br = ws.best_row.data();
-      for (int xx = margin; xx < W - margin; ++xx) {
-        const bool better = sc[xx] > bs[xx];
-        bs[xx] = better ? sc[xx] : bs[xx];
-        br[xx] = better ? y : br[xx];
-      }
+      UpdateColumnMaxima(R.ptr<uint8_t>(y), R.ptr<uint8_t>(y - 1), R.ptr<uint8_t>(y + 1), W, y,
+                         ws.best_score.data(), ws.best_row.data());
     }
     for (int gc = 0; gc < o.grid_cols; ++gc) {
       const int x0 = std::max(margin, gc * W / o.grid_cols);
       const int x1 = std::min(W - margin - 1, (gc + 1) * W / o.grid_cols);
-      int best = -1, bx = 0, by = 0;
-      for (int x = x0; x < x1; ++x) {
-        const int v = ws.best_score[x];
-        if (v > best || (v == best && ws.best_row[x] < by)) {
-          best = v;
-          bx = x;
-          by = ws.best_row[x];
-        }
-      }
+      // The highest score, on ties the first row, then the first column:
+      // the largest key score | ~row | ~column (branch-free).
+      uint64_t key = 0;
+      for (int x = x0; x < x1; ++x)
+        key = std::max(key, static_cast<uint64_t>(ws.best_score[x]) << 32 |
+                                static_cast<uint64_t>(0xffffu - ws.best_row[x]) << 16 |
+                                static_cast<uint64_t>(0xffffu - x));
+      if (x1 <= x0) continue;
+      const int best = static_cast<int>(key >> 32);
+      const int bx = static_cast<int>(0xffffu - (key & 0xffffu));
+      const int by = static_cast<int>(0xffffu - ((key >> 16) & 0xffffu));
       if (best < o.min_gradient) continue;
 
       PointCandidate cand;

@@ -122,8 +122,8 @@ struct PointRefinementWorkspace {
   std::vector<float> grad_x, grad_y;
   std::vector<float> lane_mask;                 // 1 on the patch's columns, 0 past them
   int lanes = 0;                                // floats per template row
-  std::vector<uint8_t> score, best_score;      // candidate search: one row, column maxima
-  std::vector<int> best_row;
+  std::vector<uint8_t> best_score;             // candidate search: column maxima
+  std::vector<uint16_t> best_row;              // ... and the first row reaching each
   double template_cos = 1, template_sin = 0;   // the roll the templates are turned by
   std::vector<uint16_t> sad;                   // SAD per disparity
   std::vector<uint8_t> splat;                  // SAD template, each pixel over 16 lanes
