@@ -6,3 +6,7 @@ raven_add_library(raven_band
   PUBLIC_LINK_LIBS
     opencv_core
 )
+# The AVX2 error curve must give the reference's floats bit for bit: GCC
+# contracts a multiply and an add into one FMA wherever the target has FMA
+# (also in ISO C++ mode), which rounds once instead of twice.
+set_source_files_properties(colour_band.cc PROPERTIES COMPILE_OPTIONS -ffp-contract=off)

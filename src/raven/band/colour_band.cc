@@ -287,25 +287,105 @@ void ColourCrossErrorsReference(const ColourBand& a, const ColourBand& b,
   });
 }
 
+namespace {
+
+// The colour distances of the overlap's samples from i on (i - o.begin a
+// multiple of 4) added into the four partial sums: whole groups of four
+// samples lane by lane (lane l takes the samples j = l mod 4 of the
+// overlap: the reference's order exactly; IEEE add, mul and sqrt are exact
+// per lane, and this file is compiled without FMA contraction, see
+// CMakeLists.txt), then the rest one by one.
+void ContinueOverlap(const ColourBand& a, const ColourBand& b, const Overlap& o, int shift, int i,
+                     float* partial) {
+#if CV_SIMD128
+  cv::v_float32x4 sum = cv::v_load(partial);
+  for (; i + 4 <= o.end; i += 4) {
+    const int j = i + shift;
+    const cv::v_float32x4 db = cv::v_load(&a.b[i]) - cv::v_load(&b.b[j]);
+    const cv::v_float32x4 dg = cv::v_load(&a.g[i]) - cv::v_load(&b.g[j]);
+    const cv::v_float32x4 dr = cv::v_load(&a.r[i]) - cv::v_load(&b.r[j]);
+    sum = sum + cv::v_sqrt((db * db + dg * dg) + dr * dr);
+  }
+  cv::v_store(partial, sum);
+#endif
+  for (; i < o.end; ++i) partial[(i - o.begin) % 4] += ColourDistance(a, i, b, i + shift);
+}
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+RAVEN_TARGET_AVX2 inline __m256 LoadTwo(const float* high, const float* low) {
+  return _mm256_insertf128_ps(_mm256_castps128_ps256(_mm_loadu_ps(low)), _mm_loadu_ps(high), 1);
+}
+
+// Two shifts at once, one in each 128-bit half, as far as both overlaps
+// have whole groups of four; each then goes on alone. Every partial sum
+// takes the same samples in the same order as ContinueOverlap's.
+RAVEN_TARGET_AVX2 void SumOverlapPair(const ColourBand& a, const ColourBand& b, const Overlap& o0,
+                                      int shift0, float* partial0, const Overlap& o1, float* partial1) {
+  const int shift1 = shift0 + 1;
+  const int steps = std::min(o0.size(), o1.size()) / 4;
+  int i0 = o0.begin, i1 = o1.begin;
+  __m256 sum = _mm256_setzero_ps();
+  for (int t = 0; t < steps; ++t, i0 += 4, i1 += 4) {
+    const int j0 = i0 + shift0, j1 = i1 + shift1;
+    const __m256 db = _mm256_sub_ps(LoadTwo(&a.b[i1], &a.b[i0]), LoadTwo(&b.b[j1], &b.b[j0]));
+    const __m256 dg = _mm256_sub_ps(LoadTwo(&a.g[i1], &a.g[i0]), LoadTwo(&b.g[j1], &b.g[j0]));
+    const __m256 dr = _mm256_sub_ps(LoadTwo(&a.r[i1], &a.r[i0]), LoadTwo(&b.r[j1], &b.r[j0]));
+    const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(db, db), _mm256_mul_ps(dg, dg)),
+                                    _mm256_mul_ps(dr, dr));
+    sum = _mm256_add_ps(sum, _mm256_sqrt_ps(d2));
+  }
+  _mm_storeu_ps(partial0, _mm256_castps256_ps128(sum));
+  _mm_storeu_ps(partial1, _mm256_extractf128_ps(sum, 1));
+  ContinueOverlap(a, b, o0, shift0, i0, partial0);
+  ContinueOverlap(a, b, o1, shift1, i1, partial1);
+}
+#endif
+
+}  // namespace
+
 void ColourCrossErrors(const ColourBand& a, const ColourBand& b, const ColourCrossOptions& options,
                        std::vector<double>& errors, std::vector<int>& overlaps) {
-  ErrorCurve(a, b, options, errors, overlaps, [&](const Overlap& o, int shift, float* partial) {
-    int i = o.begin;
-#if CV_SIMD128
-    // Four samples per step, lane l accumulating the samples j = l mod 4 of
-    // the overlap: the reference's order exactly (IEEE add, mul and sqrt are
-    // exact per lane; ISO C++ mode does not contract to FMA).
-    cv::v_float32x4 sum = cv::v_setzero_f32();
-    for (; i + 4 <= o.end; i += 4) {
-      const int j = i + shift;
-      const cv::v_float32x4 db = cv::v_load(&a.b[i]) - cv::v_load(&b.b[j]);
-      const cv::v_float32x4 dg = cv::v_load(&a.g[i]) - cv::v_load(&b.g[j]);
-      const cv::v_float32x4 dr = cv::v_load(&a.r[i]) - cv::v_load(&b.r[j]);
-      sum = sum + cv::v_sqrt((db * db + dg * dg) + dr * dr);
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (CpuHasAvx2Fma()) {
+    // Pairs of neighbouring shifts in one 8-lane vector, each the same
+    // float operations in the same order as below: the same curve bit for
+    // bit, half the square roots' issue slots.
+    const int n_shifts = options.max_shift - options.min_shift + 1;
+    errors.resize(n_shifts);
+    overlaps.resize(n_shifts);
+    const auto finish = [&](int k, const Overlap& o, const float* partial) {
+      errors[k] = static_cast<double>(CombinePartialSums(partial)) / o.size();
+    };
+    for (int k = 0; k < n_shifts;) {
+      const int shift = options.min_shift + k;
+      const Overlap o0 = OverlapAt(a.size(), b.size(), shift);
+      overlaps[k] = o0.size();
+      if (o0.size() < options.min_overlap) {
+        errors[k++] = std::numeric_limits<double>::quiet_NaN();
+        continue;
+      }
+      float p0[4] = {0, 0, 0, 0};
+      if (k + 1 < n_shifts) {
+        const Overlap o1 = OverlapAt(a.size(), b.size(), shift + 1);
+        if (o1.size() >= options.min_overlap) {
+          float p1[4] = {0, 0, 0, 0};
+          SumOverlapPair(a, b, o0, shift, p0, o1, p1);
+          overlaps[k + 1] = o1.size();
+          finish(k, o0, p0);
+          finish(k + 1, o1, p1);
+          k += 2;
+          continue;
+        }
+      }
+      ContinueOverlap(a, b, o0, shift, o0.begin, p0);
+      finish(k, o0, p0);
+      ++k;
     }
-    cv::v_store(partial, sum);
+    return;
+  }
 #endif
-    for (; i < o.end; ++i) partial[(i - o.begin) % 4] += ColourDistance(a, i, b, i + shift);
+  ErrorCurve(a, b, options, errors, overlaps, [&](const Overlap& o, int shift, float* partial) {
+    ContinueOverlap(a, b, o, shift, o.begin, partial);
   });
 }
 
