@@ -59,6 +59,7 @@ struct RunFlags {
   double road_patch = RavenPipelineOptions{}.road_patch.fraction;
   int depth_edge_px = RavenPipelineOptions{}.depth_edge.min_width_px;
   std::string left_right_check = "on";
+  double patch_check = RavenPipelineOptions{}.patch_check.enabled ? RavenPipelineOptions{}.patch_check.max_ratio : 0.0;
   std::string interior_test = RavenPipelineOptions{}.depth_edge.interior_test ? "on" : "off";
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
   double max_error = 40.0;
@@ -289,6 +290,14 @@ Command AddRunCommand(CLI::App& root) {
                   "something farther than the window was found (a background hidden from the left "
                   "camera beside an object) is dropped: on (default) | off")
       ->check(CLI::IsMember({"on", "off"}));
+  app->add_option("--patch-check", flags->patch_check,
+                  "Patch check: a window is dropped unless its pixels match the left image at its "
+                  "disparity clearly better than at its band's rival (the error curve's next-best "
+                  "minimum): its mean colour distance must be at most this ratio of the rival's. A band "
+                  "(columns averaged over the rows) can match where the pixels do not: on the raven "
+                  "drives the check drops a third of the detections that lie on an object more than 1 px "
+                  "off its disparity, phantoms 0.17 -> 0.14 a frame (default 0.8, 0: off)")
+      ->check(CLI::Range(0.0, 100.0));
   app->add_option("--max-error", flags->max_error,
                   "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")
       ->check(CLI::Range(0.1, 442.0));
@@ -424,6 +433,8 @@ Command AddRunCommand(CLI::App& root) {
     options.road_patch.fraction = f.road_patch;
     options.depth_edge.min_width_px = f.depth_edge_px;
     options.left_right.enabled = f.left_right_check == "on";
+    options.patch_check.enabled = f.patch_check > 0;
+    if (f.patch_check > 0) options.patch_check.max_ratio = f.patch_check;
     options.depth_edge.interior_test = f.interior_test == "on";
     options.fuse_by_range = f.fuse;
     options.correspondence.subpixel = ParseSubpixel(f.subpixel);

@@ -5,6 +5,7 @@ raven_add_library(raven_match
     road_patch.cc
     depth_edge.cc
     left_right_check.cc
+    patch_check.cc
   PUBLIC_LINK_LIBS
     raven_band opencv_core
 )

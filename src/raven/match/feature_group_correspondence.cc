@@ -100,6 +100,8 @@ WindowCorrespondence CorrespondWindow(const cv::Mat& left, const cv::Mat& right,
   result.error = r.error;
   result.uniqueness_ratio = r.uniqueness_ratio;
   result.sharpness = r.sharpness;
+  result.has_rival = std::isfinite(r.rival_error);
+  result.rival_disparity_px = r.rival_shift + first;
   result.status = JudgeMatch(r.error, r.uniqueness_ratio, options);
   return result;
 }

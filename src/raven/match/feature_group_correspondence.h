@@ -65,6 +65,11 @@ struct WindowCorrespondence {
   double error = 0;            // mean colour distance at the minimum
   double uniqueness_ratio = 0;
   double sharpness = 0;
+  // The band's rival: its error curve's lowest other minimum (outside the
+  // best one's valley), the one the uniqueness test compared with; none
+  // when the curve has no other minimum.
+  bool has_rival = false;
+  int rival_disparity_px = 0;
   bool accepted() const { return status == CorrespondenceStatus::kAccepted; }
 };
 

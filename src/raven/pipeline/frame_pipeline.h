@@ -36,6 +36,7 @@ struct PipelineCounts {
   int depth_edge_splits = 0;  // windows across a depth edge reported as their matched half
   int rejected_interior = 0;    // windows whose interior matches at another range (depth_edge.h)
   int rejected_left_right = 0;  // windows whose match, matched back, lands elsewhere
+  int rejected_patch = 0;       // windows whose band's rival matches their pixels better (patch_check.h)
   int detections = 0;
 };
 

@@ -28,6 +28,7 @@ std::string RavenPipelineOptions::Check() const {
   if (std::string e = road_patch.Check(); !e.empty()) return "road_patch." + e;
   if (std::string e = depth_edge.Check(); !e.empty()) return "depth_edge." + e;
   if (std::string e = left_right.Check(); !e.empty()) return "left_right." + e;
+  if (std::string e = patch_check.Check(); !e.empty()) return "patch_check." + e;
   if (!(duplicate_iou >= 0 && duplicate_iou <= 1)) return "duplicate_iou: must be in [0, 1]";
   if (!(zoom_bin_fraction > 0 && zoom_bin_fraction <= 1)) return "zoom_bin_fraction: must be in (0, 1]";
   if (!fuse_for_width)
@@ -266,6 +267,21 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
                         options_.correspondence, correspondence_workspace_, left_map)) {
       ++result.counts.rejected_interior;
       continue;
+    }
+    // The band's rival must not match the window's pixels better than its
+    // match does. A reported box other than the corresponded window (a half
+    // split off at a depth edge, a fused block) has its own band and rival.
+    if (options_.patch_check.enabled) {
+      const WindowCorrespondence own =
+          reported == window_rects_[r.index]
+              ? correspondences_[r.index]
+              : CorrespondWindow(*left_used_, *right_used_, reported, options_.correspondence,
+                                 correspondence_workspace_.balance, correspondence_workspace_, left_map);
+      if (!PatchAgrees(*left_used_, *right_used_, reported, disparity_px, own, options_.patch_check,
+                       correspondence_workspace_, left_map)) {
+        ++result.counts.rejected_patch;
+        continue;
+      }
     }
     // Matched back from the left image, what the window's match shows must
     // not lie farther than the window was found (an occluded background).

@@ -27,6 +27,7 @@
 #include "raven/match/feature_group_correspondence.h"
 #include "raven/match/depth_edge.h"
 #include "raven/match/left_right_check.h"
+#include "raven/match/patch_check.h"
 #include "raven/match/road_patch.h"
 #include "raven/pipeline/frame_pipeline.h"
 #include "raven/preprocess/registration.h"
@@ -138,6 +139,10 @@ struct RavenPipelineOptions {
   // The left-right consistency check (match/left_right_check.h) on every
   // ranged window (after the depth-edge test, on what it reports).
   LeftRightCheckOptions left_right;
+  // The patch check (match/patch_check.h) on every ranged window (after the
+  // interior test, on what the depth-edge test reports): the band's rival
+  // must not be the better match pixel for pixel.
+  PatchCheckOptions patch_check;
   std::string Check() const;
 };
 

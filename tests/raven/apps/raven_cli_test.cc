@@ -116,8 +116,9 @@ TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   EXPECT_NE(objects("--faint-fit 0"), defaults);
   EXPECT_NE(objects("--low-contrast-windows keep"), defaults);
   EXPECT_NE(objects("--max-height-m 0"), defaults);
+  EXPECT_NE(objects("--patch-check 0"), defaults);
   EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25 --faint-fit 0.6 "
-                    "--low-contrast-windows drop"),
+                    "--low-contrast-windows drop --patch-check 0.8"),
             defaults);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --interior-test maybe").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --second-fit-px -1").exit_status, 2);
@@ -125,6 +126,7 @@ TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --faint-fit 1").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --low-contrast-windows maybe").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --max-height-m -1").exit_status, 2);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --patch-check -1").exit_status, 2);
 }
 
 // CONTRACT: OpenCV stereo_calib's intrinsics.yml + extrinsics.yml, given

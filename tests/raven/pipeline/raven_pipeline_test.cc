@@ -247,6 +247,45 @@ TEST(RavenPipeline, LowContrastWindowsAreNotCorresponded) {
   EXPECT_EQ(plain.counts.low_contrast_dropped, 0);
 }
 
+// The patch check drops matches whose pixels contradict them: over the
+// first frames of the `raven` drive, most of what it drops lies on an
+// object at a disparity more than 1 px off the object's (a pole matched 5
+// to 30 px too near), hardly any of it at the right one.
+TEST(RavenPipeline, PatchCheckDropsMatchesThePixelsContradict) {
+  sim::SimulationOptions options = sim::ScenarioOptions("raven");
+  options.frames = 6;
+  sim::Simulator simulator(options);
+  RavenPipelineOptions off;
+  off.patch_check.enabled = false;
+  RavenPipeline with(simulator.NominalRig()), without(simulator.NominalRig(), off);
+  PipelineFrameResult a, b;
+  sim::RenderedStereoFrame frame;
+  const eval::EvalOptions eval_options;
+  int right_with = 0, right_without = 0, wrong_with = 0, wrong_without = 0, rejected = 0;
+  const auto count = [&](const PipelineFrameResult& r, int& right, int& wrong) {
+    const std::vector<int> on = eval::AssignDetections(r.detections, frame.truth.objects, eval_options);
+    for (size_t k = 0; k < r.detections.size(); ++k) {
+      if (on[k] < 0) continue;
+      const double off_by = std::abs(r.detections[k].disparity_px - frame.truth.objects[on[k]].disparity_px);
+      (off_by <= 1.0 ? right : wrong) += 1;
+    }
+  };
+  for (int f = 0; f < options.frames; ++f) {
+    simulator.Render(f, &frame);
+    with.Process(frame.left, frame.right, a);
+    without.Process(frame.left, frame.right, b);
+    count(a, right_with, wrong_with);
+    count(b, right_without, wrong_without);
+    rejected += a.counts.rejected_patch;
+    EXPECT_EQ(b.counts.rejected_patch, 0);
+  }
+  std::printf("on an object, more than 1 px off: %d -> %d; within 1 px: %d -> %d; rejected %d\n",
+              wrong_without, wrong_with, right_without, right_with, rejected);
+  EXPECT_GT(rejected, 0);
+  EXPECT_LT(wrong_with, wrong_without - rejected / 2);
+  EXPECT_GE(right_with, right_without - rejected / 4);
+}
+
 TEST(RavenPipeline, AutoPreprocessingIsOffForCalibratedRigs) {
   const sim::RenderedStereoFrame frame = sim::RenderStereoFrame(sim::ScenarioOptions("ideal"), 30);
   Rig rig;
