@@ -268,8 +268,9 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
       ++result.counts.rejected_interior;
       continue;
     }
-    // The band's rival must not match the window's pixels better than its
-    // match does. A reported box other than the corresponded window (a half
+    // The window's pixels must match the left image clearly better at its
+    // disparity than at its band's rival (a band can match where the pixels
+    // do not). A reported box other than the corresponded window (a half
     // split off at a depth edge, a fused block) has its own band and rival.
     if (options_.patch_check.enabled) {
       const WindowCorrespondence own =
