@@ -295,8 +295,8 @@ Command AddRunCommand(CLI::App& root) {
                   "disparity clearly better than at its band's rival (the error curve's next-best "
                   "minimum): its mean colour distance must be at most this ratio of the rival's. A band "
                   "(columns averaged over the rows) can match where the pixels do not: on the raven "
-                  "drives the check drops a third of the detections that lie on an object more than 1 px "
-                  "off its disparity, phantoms 0.17 -> 0.14 a frame (default 0.8, 0: off)")
+                  "drives the check drops a quarter of the detections that lie on an object more than "
+                  "1 px off its disparity, phantoms 0.17 -> 0.15 a frame (default 0.85, 0: off)")
       ->check(CLI::Range(0.0, 100.0));
   app->add_option("--max-error", flags->max_error,
                   "Largest mean colour distance (eq. 3-1) accepted for a window match (default 40)")

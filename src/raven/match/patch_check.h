@@ -23,11 +23,12 @@
 //
 // Measured (seeds 1-3, each seed's calibrated rig, raven run + raven eval
 // over normalized distance 5-40): detections on an object more than 1 px
-// off its disparity 16.7 -> 11.6 a frame, those within 1 px 47.2 -> 46.6;
-// phantoms 0.17 -> 0.14 a frame (the five bogus near matches, nothing
-// else); every target's confidence and error the same. The nominal rig:
-// phantoms 0.19 -> 0.17. The hd drive: phantoms 1.03 -> 0.95, the targets'
-// confidences and x, y, z errors the same.
+// off its disparity 16.7 -> 12.3 a frame, those within 1 px 47.2 -> 46.8;
+// phantoms 0.17 -> 0.15 a frame (bogus near matches); every target's
+// confidence and error the same. Seeds 4 and 5: the same targets, phantoms
+// 0.22 and 0.38 unchanged. The nominal rig: phantoms 0.19 -> 0.17. The hd
+// drive: phantoms 1.03 -> 0.95, the targets' confidences and x, y, z errors
+// the same.
 #pragma once
 
 #include <string>
@@ -44,8 +45,10 @@ struct PatchCheckOptions {
   // rival's. Seeds 1-3 (phantoms a frame / detections more than 1 px off an
   // object's disparity a frame): 1.0 0.16 / 13.9; 0.9 0.16 / 12.9; 0.85 0.15 /
   // 12.3; 0.8 0.14 / 11.6; 0.7 0.14 / 10.3 but the mean of the targets'
-  // confidences 0.969 -> 0.966.
-  double max_ratio = 0.8;
+  // confidences 0.969 -> 0.966. On seeds 4 and 5, which chose nothing
+  // before, 0.8 costs seed 4's yield 0.97 -> 0.93 and 0.85 nothing: 0.85
+  // (five seeds pooled: phantoms 0.22 -> 0.21, every target the same).
+  double max_ratio = 0.85;
   std::string Check() const;
 };
 

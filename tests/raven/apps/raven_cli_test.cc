@@ -118,7 +118,7 @@ TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   EXPECT_NE(objects("--max-height-m 0"), defaults);
   EXPECT_NE(objects("--patch-check 0"), defaults);
   EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25 --faint-fit 0.6 "
-                    "--low-contrast-windows drop --patch-check 0.8"),
+                    "--low-contrast-windows drop --patch-check 0.85"),
             defaults);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --interior-test maybe").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --second-fit-px -1").exit_status, 2);

@@ -110,7 +110,7 @@ TEST(PatchCheck, ABandMatchWhereThePixelsDoNotFails) {
 }
 
 // The margin: a match only slightly better than its rival pixel for pixel
-// fails at max_ratio 0.8 and passes at 1.
+// fails at max_ratio 0.85 (the default) and passes at 1.
 TEST(PatchCheck, TheRivalMustBeClearlyWorse) {
   const cv::Mat right = Texture(7);
   cv::Mat left = ShiftedLeft(right, 6);
@@ -132,7 +132,7 @@ TEST(PatchCheck, TheRivalMustBeClearlyWorse) {
   const double own = PatchColourDistance(left, right, window, 6, ws.balance);
   const double rival = PatchColourDistance(left, right, window, 16, ws.balance);
   ASSERT_LT(own, rival);
-  ASSERT_GT(own, 0.8 * rival);
+  ASSERT_GT(own, 0.85 * rival);
   EXPECT_FALSE(PatchAgrees(left, right, window, 6, match, PatchCheckOptions{}, ws));
   PatchCheckOptions lenient;
   lenient.max_ratio = 1.0;
