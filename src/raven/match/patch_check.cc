@@ -22,46 +22,65 @@ double PatchColourDistance(const cv::Mat& left, const cv::Mat& right, const cv::
   if (!std::isfinite(disparity_px))
     throw std::invalid_argument("PatchColourDistance: disparity must be finite");
   const float gain[3] = {balance.gain_b, balance.gain_g, balance.gain_r};
+  // A large window (hd) is sampled on a grid of at most kGrid x kGrid of its
+  // pixels: a mean distance needs no more, and the check stays two small
+  // sums per window.
+  constexpr int kGrid = 64;
+  const int stride = std::max(1, (std::max(window.width, window.height) + kGrid - 1) / kGrid);
   const int last = left.cols - 1;
   const float xmax = static_cast<float>(left.cols - 1), ymax = static_cast<float>(left.rows - 1);
+  // Without a transform the left column is window column + disparity on
+  // every row: its whole part and fraction are the same for all pixels.
+  const int whole = static_cast<int>(std::floor(disparity_px));
+  const float frac = static_cast<float>(disparity_px - whole);
   double sum = 0;
-  for (int y = window.y; y < window.y + window.height; ++y) {
-    const uint8_t* r = right.ptr<uint8_t>(y) + 3 * window.x;
-    for (int i = 0; i < window.width; ++i, r += 3) {
+  int count = 0;
+  for (int y = window.y; y < window.y + window.height; y += stride) {
+    const uint8_t* r = right.ptr<uint8_t>(y);
+    const uint8_t* row = left.ptr<uint8_t>(y);
+    for (int x = window.x; x < window.x + window.width; x += stride) {
       float v[3];
-      const double x = window.x + i + disparity_px;
+      const uint8_t* q = r + 3 * x;
       if (left_from_aligned != nullptr) {
         // Through the registration's transform: bilinear, clamped.
         const cv::Matx23d& m = *left_from_aligned;
-        const float fx = std::clamp(static_cast<float>(m(0, 0) * x + m(0, 1) * y + m(0, 2)), 0.0f, xmax);
-        const float fy = std::clamp(static_cast<float>(m(1, 0) * x + m(1, 1) * y + m(1, 2)), 0.0f, ymax);
+        const double lx = x + disparity_px;
+        const float fx = std::clamp(static_cast<float>(m(0, 0) * lx + m(0, 1) * y + m(0, 2)), 0.0f, xmax);
+        const float fy = std::clamp(static_cast<float>(m(1, 0) * lx + m(1, 1) * y + m(1, 2)), 0.0f, ymax);
         const int x0 = std::min(static_cast<int>(fx), std::max(0, left.cols - 2));
         const int y0 = std::min(static_cast<int>(fy), std::max(0, left.rows - 2));
         const float ax = fx - x0, ay = fy - y0;
         const uint8_t* p = left.ptr<uint8_t>(y0) + 3 * x0;
-        const uint8_t* q = left.rows > 1 ? p + left.step[0] : p;
+        const uint8_t* b = left.rows > 1 ? p + left.step[0] : p;
         const int dx = left.cols > 1 ? 3 : 0;
         for (int c = 0; c < 3; ++c)
-          v[c] = (1 - ax) * (1 - ay) * p[c] + ax * (1 - ay) * p[c + dx] + (1 - ax) * ay * q[c] +
-                 ax * ay * q[c + dx];
+          v[c] = (1 - ax) * (1 - ay) * p[c] + ax * (1 - ay) * p[c + dx] + (1 - ax) * ay * b[c] +
+                 ax * ay * b[c + dx];
       } else {
-        // Along the row: linear between the two columns about x.
-        const double fx = std::clamp(x, 0.0, static_cast<double>(last));
-        const int x0 = std::min(static_cast<int>(fx), std::max(0, last - 1));
-        const int x1 = std::min(x0 + 1, last);
-        const float a = static_cast<float>(fx - x0);
-        const uint8_t* p = left.ptr<uint8_t>(y);
-        for (int c = 0; c < 3; ++c) v[c] = (1 - a) * p[3 * x0 + c] + a * p[3 * x1 + c];
+        // Along the row, linear between the two columns about x + disparity
+        // (clamped to the image: past its right edge, its last column).
+        int x0 = x + whole, x1 = x0 + 1;
+        float a = frac;
+        if (x0 < 0) {
+          x0 = x1 = 0;
+        } else if (x1 > last) {
+          x0 = x1 = last;
+        }
+        if (x0 == x1) a = 0;
+        const uint8_t* p0 = row + 3 * x0;
+        const uint8_t* p1 = row + 3 * x1;
+        for (int c = 0; c < 3; ++c) v[c] = p0[c] + a * (p1[c] - p0[c]);
       }
       float d2 = 0;
       for (int c = 0; c < 3; ++c) {
-        const float d = gain[c] * v[c] - static_cast<float>(r[c]);
+        const float d = gain[c] * v[c] - static_cast<float>(q[c]);
         d2 += d * d;
       }
       sum += std::sqrt(d2);
+      ++count;
     }
   }
-  return sum / (static_cast<double>(window.width) * window.height);
+  return sum / count;
 }
 
 bool PatchAgrees(const cv::Mat& left, const cv::Mat& right, const cv::Rect& window, double disparity_px,

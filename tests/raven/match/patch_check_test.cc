@@ -139,6 +139,27 @@ TEST(PatchCheck, TheRivalMustBeClearlyWorse) {
   EXPECT_TRUE(PatchAgrees(left, right, window, 6, match, lenient, ws));
 }
 
+// A window larger than 64 px a side is sampled on a grid: its mean distance
+// is still the whole window's to within a few percent.
+TEST(PatchCheck, LargeWindowsAreSampled) {
+  cv::Mat right(480, 640, CV_8UC3), left(480, 640, CV_8UC3);
+  cv::RNG(21).fill(right, cv::RNG::UNIFORM, 20, 236);
+  cv::RNG(22).fill(left, cv::RNG::UNIFORM, 20, 236);
+  right.colRange(0, 600).copyTo(left.colRange(40, 640));
+  const cv::Rect window(100, 120, 250, 180);
+  EXPECT_DOUBLE_EQ(PatchColourDistance(left, right, window, 40.0, ColourBalance{}), 0.0);
+  double exact = 0;
+  for (int y = window.y; y < window.y + window.height; ++y)
+    for (int x = window.x; x < window.x + window.width; ++x) {
+      const cv::Vec3b a = left.at<cv::Vec3b>(y, x + 37), b = right.at<cv::Vec3b>(y, x);
+      double d2 = 0;
+      for (int c = 0; c < 3; ++c) d2 += (a[c] - b[c]) * (a[c] - b[c]);
+      exact += std::sqrt(d2);
+    }
+  exact /= window.area();
+  EXPECT_NEAR(PatchColourDistance(left, right, window, 37.0, ColourBalance{}), exact, 0.03 * exact);
+}
+
 TEST(PatchCheck, RefusesBadInput) {
   const cv::Mat right = Texture(1), left = Texture(2);
   EXPECT_THROW(PatchColourDistance(left, right, cv::Rect(155, 0, 10, 4), 1.0, ColourBalance{}),
