@@ -194,26 +194,17 @@ void HorizontalColourBandMapped(const cv::Mat& left, const cv::Rect& window,
   std::fill(band.b.begin(), band.b.end(), 0.0f);
   std::fill(band.g.begin(), band.g.end(), 0.0f);
   std::fill(band.r.begin(), band.r.end(), 0.0f);
-  const float xmax = static_cast<float>(left.cols - 1), ymax = static_cast<float>(left.rows - 1);
-  const size_t step = left.step[0];
-  const uint8_t* data = left.data;
   for (int y = window.y; y < window.y + window.height; ++y) {
     // Along a row of the aligned frame the source point moves by the
     // matrix's first column per pixel.
     double sx = m(0, 0) * window.x + m(0, 1) * y + m(0, 2);
     double sy = m(1, 0) * window.x + m(1, 1) * y + m(1, 2);
     for (int i = 0; i < window.width; ++i, sx += m(0, 0), sy += m(1, 0)) {
-      const float fx = std::clamp(static_cast<float>(sx), 0.0f, xmax);
-      const float fy = std::clamp(static_cast<float>(sy), 0.0f, ymax);
-      const int x0 = std::min(static_cast<int>(fx), left.cols - 2 < 0 ? 0 : left.cols - 2);
-      const int y0 = std::min(static_cast<int>(fy), left.rows - 2 < 0 ? 0 : left.rows - 2);
-      const float ax = fx - x0, ay = fy - y0;
-      const uint8_t* p = data + y0 * step + 3 * x0;
-      const uint8_t* q = p + step;
-      const float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
-      band.b[i] += w00 * p[0] + w01 * p[3] + w10 * q[0] + w11 * q[3];
-      band.g[i] += w00 * p[1] + w01 * p[4] + w10 * q[1] + w11 * q[4];
-      band.r[i] += w00 * p[2] + w01 * p[5] + w10 * q[2] + w11 * q[5];
+      float v[3];
+      BilinearColourAt(left, static_cast<float>(sx), static_cast<float>(sy), v);
+      band.b[i] += v[0];
+      band.g[i] += v[1];
+      band.r[i] += v[2];
     }
   }
   const float scale = 1.0f / static_cast<float>(window.height);

@@ -12,6 +12,7 @@
 // correspondence (horizontal bands, 3.6).
 #pragma once
 
+#include <algorithm>
 #include <cmath>
 #include <cstdint>
 #include <span>
@@ -62,6 +63,22 @@ void HorizontalColourBand(const cv::Mat& image, const cv::Rect& window, ColourBa
 // clamped to the border. Same layout as HorizontalColourBand.
 void HorizontalColourBandMapped(const cv::Mat& left, const cv::Rect& window,
                                 const cv::Matx23d& left_from_aligned, ColourBand& band);
+
+// The bilinear colour of a CV_8UC3 image at (fx, fy), clamped to the image:
+// the read HorizontalColourBandMapped makes, for other per-pixel reads
+// through the registration's transform (match/patch_check.h).
+inline void BilinearColourAt(const cv::Mat& image, float fx, float fy, float out[3]) {
+  fx = std::clamp(fx, 0.0f, static_cast<float>(image.cols - 1));
+  fy = std::clamp(fy, 0.0f, static_cast<float>(image.rows - 1));
+  const int x0 = std::min(static_cast<int>(fx), std::max(0, image.cols - 2));
+  const int y0 = std::min(static_cast<int>(fy), std::max(0, image.rows - 2));
+  const float ax = fx - x0, ay = fy - y0;
+  const uint8_t* p = image.ptr<uint8_t>(y0) + 3 * x0;
+  const uint8_t* q = image.rows > 1 ? p + image.step[0] : p;
+  const int dx = image.cols > 1 ? 3 : 0;
+  const float w00 = (1 - ax) * (1 - ay), w01 = ax * (1 - ay), w10 = (1 - ax) * ay, w11 = ax * ay;
+  for (int c = 0; c < 3; ++c) out[c] = w00 * p[c] + w01 * p[c + dx] + w10 * q[c] + w11 * q[c + dx];
+}
 
 // eq. 3-1: sqrt((r_a - r_b)^2 + (g_a - g_b)^2 + (b_a - b_b)^2).
 inline float ColourDistance(const ColourBand& a, int i, const ColourBand& b, int j);

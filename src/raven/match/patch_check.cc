@@ -28,7 +28,6 @@ double PatchColourDistance(const cv::Mat& left, const cv::Mat& right, const cv::
   constexpr int kGrid = 64;
   const int stride = std::max(1, (std::max(window.width, window.height) + kGrid - 1) / kGrid);
   const int last = left.cols - 1;
-  const float xmax = static_cast<float>(left.cols - 1), ymax = static_cast<float>(left.rows - 1);
   // Without a transform the left column is window column + disparity on
   // every row: its whole part and fraction are the same for all pixels.
   const int whole = static_cast<int>(std::floor(disparity_px));
@@ -45,17 +44,8 @@ double PatchColourDistance(const cv::Mat& left, const cv::Mat& right, const cv::
         // Through the registration's transform: bilinear, clamped.
         const cv::Matx23d& m = *left_from_aligned;
         const double lx = x + disparity_px;
-        const float fx = std::clamp(static_cast<float>(m(0, 0) * lx + m(0, 1) * y + m(0, 2)), 0.0f, xmax);
-        const float fy = std::clamp(static_cast<float>(m(1, 0) * lx + m(1, 1) * y + m(1, 2)), 0.0f, ymax);
-        const int x0 = std::min(static_cast<int>(fx), std::max(0, left.cols - 2));
-        const int y0 = std::min(static_cast<int>(fy), std::max(0, left.rows - 2));
-        const float ax = fx - x0, ay = fy - y0;
-        const uint8_t* p = left.ptr<uint8_t>(y0) + 3 * x0;
-        const uint8_t* b = left.rows > 1 ? p + left.step[0] : p;
-        const int dx = left.cols > 1 ? 3 : 0;
-        for (int c = 0; c < 3; ++c)
-          v[c] = (1 - ax) * (1 - ay) * p[c] + ax * (1 - ay) * p[c + dx] + (1 - ax) * ay * b[c] +
-                 ax * ay * b[c + dx];
+        BilinearColourAt(left, static_cast<float>(m(0, 0) * lx + m(0, 1) * y + m(0, 2)),
+                         static_cast<float>(m(1, 0) * lx + m(1, 1) * y + m(1, 2)), v);
       } else {
         // Along the row, linear between the two columns about x + disparity
         // (clamped to the image: past its right edge, its last column).

@@ -456,9 +456,9 @@ void PrepareRegistrationPoints(const cv::Mat& left, const cv::Mat& right, double
   // cell rows, the gradient score of each row is computed 16 pixels at a
   // time and kept per column as its maximum and the first row reaching it;
   // then each cell takes the best of its columns.
-  // +32: the vector loop's stores of a row's last columns stay inside.
-  ws.best_score.assign(W + 32, 0);
-  ws.best_row.assign(W + 32, 0);
+  // (The vector loop stops 32 columns short of column W-1: no padding.)
+  ws.best_score.assign(W, 0);
+  ws.best_row.assign(W, 0);
   for (int gr = 0; gr < o.grid_rows; ++gr) {
     const int y0 = std::max(margin, gr * H / o.grid_rows);
     const int y1 = std::min(H - margin - 1, (gr + 1) * H / o.grid_rows);
