@@ -4,10 +4,14 @@
 
 #include <algorithm>
 #include <array>
+#include <bit>
 #include <cmath>
+#include <optional>
 #include <stdexcept>
 
 #include <opencv2/core/hal/intrin.hpp>
+
+#include "raven/core/cpu_features.h"
 
 namespace raven {
 namespace {
@@ -107,6 +111,337 @@ cv::Rect SearchRegion(const cv::Rect& window, double margin_factor, int min_marg
          cv::Rect(0, 0, size.width, size.height);
 }
 
+// ---- The row-mask fill (step 4) --------------------------------------------
+// A fill's pixel test depends on the pixel's colour alone, so each row of S
+// is tested at once (16 pixels a step where the CPU has AVX2) into a bit
+// mask, and the region grows span by span on the masks: a span is the run of
+// joinable, not yet joined bits around a pixel; the rows above and below are
+// scanned along it for new runs by bit arithmetic. The same spans in the
+// same order as a pixel-by-pixel span fill, so the same region, count and
+// box (tested against it: WindowFitOptions::row_mask_fill).
+
+// The number of 64-bit words a mask row of `width` bits takes.
+inline int MaskWords(int width) { return (width + 63) >> 6; }
+
+// The colour tests of one pixel (scalar).
+inline bool NearPixel(const uint8_t* p, const Bgr& ref, int tol2) {
+  return Distance2(Bgr{p[0], p[1], p[2]}, ref) <= tol2;
+}
+inline bool UnlikePixel(const uint8_t* p, const std::array<Bgr, 8>& colours, int foreground2) {
+  const Bgr c{p[0], p[1], p[2]};
+  for (const Bgr& k : colours)
+    if (Distance2(c, k) <= foreground2) return false;
+  return true;
+}
+
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// The byte of a 48-byte block of 16 BGR pixels that lane k of channel c's
+// plane takes from the block's 16-byte part `part` (-1: none, a zero byte).
+constexpr std::array<int8_t, 16> PlaneShuffle(int c, int part) {
+  std::array<int8_t, 16> m{};
+  for (int k = 0; k < 16; ++k) {
+    const int at = 3 * k + c - 16 * part;
+    m[k] = at >= 0 && at < 16 ? static_cast<int8_t>(at) : int8_t{-1};
+  }
+  return m;
+}
+alignas(16) constexpr std::array<std::array<std::array<int8_t, 16>, 3>, 3> kPlaneShuffles = {{
+    {PlaneShuffle(0, 0), PlaneShuffle(0, 1), PlaneShuffle(0, 2)},
+    {PlaneShuffle(1, 0), PlaneShuffle(1, 1), PlaneShuffle(1, 2)},
+    {PlaneShuffle(2, 0), PlaneShuffle(2, 1), PlaneShuffle(2, 2)},
+}};
+
+// Channel c of 16 BGR pixels (the block's three 16-byte parts) in 16-bit lanes.
+RAVEN_TARGET_AVX2 inline __m256i Plane16(__m128i a0, __m128i a1, __m128i a2, int c) {
+  const auto m = [&](int part) {
+    return _mm_load_si128(reinterpret_cast<const __m128i*>(kPlaneShuffles[c][part].data()));
+  };
+  return _mm256_cvtepu8_epi16(
+      _mm_or_si128(_mm_or_si128(_mm_shuffle_epi8(a0, m(0)), _mm_shuffle_epi8(a1, m(1))), _mm_shuffle_epi8(a2, m(2))));
+}
+
+// 16 BGR pixels (48 bytes at p) as three planes of 16-bit lanes.
+RAVEN_TARGET_AVX2 inline void LoadBgr16(const uint8_t* p, __m256i& b, __m256i& g, __m256i& r) {
+  const __m128i a0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
+  const __m128i a1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16));
+  const __m128i a2 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 32));
+  b = Plane16(a0, a1, a2, 0);
+  g = Plane16(a0, a1, a2, 1);
+  r = Plane16(a0, a1, a2, 2);
+}
+
+// Squared distances (eq. 3-1 before the root) of 16 pixels to one colour,
+// saturated at 65535: exact against any threshold below it.
+RAVEN_TARGET_AVX2 inline __m256i Distance2x16(__m256i b, __m256i g, __m256i r, const Bgr& c) {
+  const __m256i db = _mm256_sub_epi16(b, _mm256_set1_epi16(static_cast<int16_t>(c.b)));
+  const __m256i dg = _mm256_sub_epi16(g, _mm256_set1_epi16(static_cast<int16_t>(c.g)));
+  const __m256i dr = _mm256_sub_epi16(r, _mm256_set1_epi16(static_cast<int16_t>(c.r)));
+  return _mm256_adds_epu16(_mm256_adds_epu16(_mm256_mullo_epi16(db, db), _mm256_mullo_epi16(dg, dg)),
+                           _mm256_mullo_epi16(dr, dr));
+}
+
+// 16 lanes of 0 / 0xffff as 16 bits.
+RAVEN_TARGET_AVX2 inline uint64_t LaneBits16(__m256i m) {
+  return static_cast<uint16_t>(_mm_movemask_epi8(
+      _mm_packs_epi16(_mm256_castsi256_si128(m), _mm256_extracti128_si256(m, 1))));
+}
+
+RAVEN_TARGET_AVX2 void NearRowMaskAvx2(const uint8_t* row, int width, const uint8_t* end, const Bgr& ref,
+                                       int tol2, uint64_t* out) {
+  const __m256i t = _mm256_set1_epi16(static_cast<int16_t>(tol2));
+  int x = 0;
+  for (; x + 16 <= width || (x < width && row + 3 * x + 48 <= end); x += 16) {
+    __m256i b, g, r;
+    LoadBgr16(row + 3 * x, b, g, r);
+    const __m256i d2 = Distance2x16(b, g, r, ref);
+    out[x >> 6] |= LaneBits16(_mm256_cmpeq_epi16(_mm256_min_epu16(d2, t), d2)) << (x & 63);
+  }
+  for (; x < width; ++x)
+    if (NearPixel(row + 3 * x, ref, tol2)) out[x >> 6] |= uint64_t{1} << (x & 63);
+}
+
+RAVEN_TARGET_AVX2 void UnlikeRowMaskAvx2(const uint8_t* row, int width, const uint8_t* end,
+                                         const std::array<Bgr, 8>& colours, int foreground2,
+                                         uint64_t* out) {
+  const __m256i f = _mm256_set1_epi16(static_cast<int16_t>(foreground2));
+  int x = 0;
+  for (; x + 16 <= width || (x < width && row + 3 * x + 48 <= end); x += 16) {
+    __m256i b, g, r;
+    LoadBgr16(row + 3 * x, b, g, r);
+    __m256i like = _mm256_setzero_si256();  // within foreground2 of some colour
+    for (const Bgr& c : colours) {
+      const __m256i d2 = Distance2x16(b, g, r, c);
+      like = _mm256_or_si256(like, _mm256_cmpeq_epi16(_mm256_min_epu16(d2, f), d2));
+    }
+    out[x >> 6] |= (~LaneBits16(like) & 0xffffu) << (x & 63);
+  }
+  for (; x < width; ++x)
+    if (UnlikePixel(row + 3 * x, colours, foreground2)) out[x >> 6] |= uint64_t{1} << (x & 63);
+}
+#endif
+
+// Bit x of `out` (MaskWords(width) words, overwritten; bits past `width`
+// clear): pixel x of `row` is within tol2 of ref. `end`: how far past the
+// row the image may be read (whole 16-pixel steps, their extra bits cut).
+void NearRowMask(const uint8_t* row, int width, const uint8_t* end, const Bgr& ref, int tol2,
+                 uint64_t* out) {
+  std::fill(out, out + MaskWords(width), uint64_t{0});
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (tol2 < 65535 && CpuHasAvx2Fma()) {
+    NearRowMaskAvx2(row, width, end, ref, tol2, out);
+    if (width & 63) out[width >> 6] &= (uint64_t{1} << (width & 63)) - 1;
+    return;
+  }
+#endif
+  for (int x = 0; x < width; ++x)
+    if (NearPixel(row + 3 * x, ref, tol2)) out[x >> 6] |= uint64_t{1} << (x & 63);
+}
+
+// The same for the hybrid fill's second test: farther than foreground2
+// from every one of `colours`.
+void UnlikeRowMask(const uint8_t* row, int width, const uint8_t* end, const std::array<Bgr, 8>& colours,
+                   int foreground2, uint64_t* out) {
+  std::fill(out, out + MaskWords(width), uint64_t{0});
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (foreground2 < 65535 && CpuHasAvx2Fma()) {
+    UnlikeRowMaskAvx2(row, width, end, colours, foreground2, out);
+    if (width & 63) out[width >> 6] &= (uint64_t{1} << (width & 63)) - 1;
+    return;
+  }
+#endif
+  for (int x = 0; x < width; ++x)
+    if (UnlikePixel(row + 3 * x, colours, foreground2)) out[x >> 6] |= uint64_t{1} << (x & 63);
+}
+
+// The run of set bits of `avail` (per word: mask & ~joined) around bit x,
+// which is set: its first and last bit.
+inline int RunStart(const uint64_t* mask, const uint64_t* joined, int x) {
+  int w = x >> 6;
+  uint64_t gaps = ~(mask[w] & ~joined[w]) & ((uint64_t{2} << (x & 63)) - 1);  // bits <= x
+  while (gaps == 0) {
+    if (--w < 0) return 0;
+    gaps = ~(mask[w] & ~joined[w]);
+  }
+  return (w << 6) + 64 - std::countl_zero(gaps);
+}
+inline int RunEnd(const uint64_t* mask, const uint64_t* joined, int x, int words) {
+  int w = x >> 6;
+  uint64_t gaps = ~(mask[w] & ~joined[w]) & (~uint64_t{0} << (x & 63));  // bits >= x
+  while (gaps == 0) {
+    if (++w == words) return (words << 6) - 1;
+    gaps = ~(mask[w] & ~joined[w]);
+  }
+  return (w << 6) + std::countr_zero(gaps) - 1;
+}
+// Bits a..b of a row, one word at a time: fn(word, bits).
+template <typename Fn>
+inline void ForWordsOf(int a, int b, Fn&& fn) {
+  for (int w = a >> 6; w <= b >> 6; ++w) {
+    uint64_t bits = ~uint64_t{0};
+    if (w == a >> 6) bits &= ~uint64_t{0} << (a & 63);
+    if (w == b >> 6) bits &= (uint64_t{2} << (b & 63)) - 1;
+    fn(w, bits);
+  }
+}
+
+// A colour region in S-local coordinates.
+struct Region {
+  int count = 0;
+  int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // bounding box, S-local, inclusive
+  bool touches = false;  // reached a border of S that is not the image's
+  cv::Rect Box(const cv::Rect& search) const {
+    return cv::Rect(x0 + search.x, y0 + search.y, x1 - x0 + 1, y1 - y0 + 1);
+  }
+};
+
+// S's borders that are not the image's (S-local; -1: an image border):
+// reaching one means the region may go on beyond S.
+struct StopBorders {
+  int x0, y0, x1, y1;
+  StopBorders(const cv::Rect& s, const cv::Size& image)
+      : x0(s.x > 0 ? 0 : -1), y0(s.y > 0 ? 0 : -1), x1(s.x + s.width < image.width ? s.width - 1 : -1),
+        y1(s.y + s.height < image.height ? s.height - 1 : -1) {}
+  bool Reached(int xl, int xr, int y) const { return xl == x0 || xr == x1 || y == y0 || y == y1; }
+};
+
+// The plain fill and its hybrid extension in one search region, on row
+// masks computed when the fill first reaches a row.
+class RowMaskFill {
+ public:
+  RowMaskFill(const cv::Mat& image, const cv::Rect& s, const Bgr& ref, int tol2,
+              const std::array<Bgr, 8>& background, int foreground2, WindowFitWorkspace& ws)
+      : image_(image), s_(s), ref_(ref), tol2_(tol2), background_(background), foreground2_(foreground2),
+        ws_(ws), words_(MaskWords(s.width)), stops_(s, image.size()) {
+    const size_t cells = static_cast<size_t>(words_) * s.height;
+    if (ws.near_mask.size() < cells) {
+      ws.near_mask.resize(cells);
+      ws.hybrid_mask.resize(cells);
+      ws.joined.resize(cells);
+    }
+    if (ws.row_state.size() < static_cast<size_t>(s.height)) ws.row_state.resize(s.height);
+    std::fill(ws.row_state.begin(), ws.row_state.begin() + s.height, uint8_t{0});
+    std::fill(ws.joined.begin(), ws.joined.begin() + static_cast<std::ptrdiff_t>(cells), uint64_t{0});
+    // At most two pushes per pixel (from the spans above and below it) and
+    // one per pixel of the hybrid extension's start: fewer than 3 (area + 1).
+    const size_t stack_size = 3 * static_cast<size_t>(s.area()) + 3;
+    if (ws.stack.size() < stack_size) ws.stack.resize(stack_size);
+  }
+
+  // The plain fill from the S-local seed (which joins whatever its colour).
+  Region Plain(int seed_x, int seed_y) {
+    seed_x_ = seed_x;
+    seed_y_ = seed_y;
+    Region start;
+    start.x0 = start.x1 = seed_x;
+    start.y0 = start.y1 = seed_y;
+    top_ = 0;
+    Push(seed_x, seed_y);
+    return Flood</*kHybrid=*/false>(start);
+  }
+
+  // The hybrid region (pixels unlike every background colour join too),
+  // grown from `plain` (Plain's result, its pixels still marked joined):
+  // from the pixels beside it that the hybrid test takes.
+  Region Hybrid(const Region& plain) {
+    top_ = 0;
+    const int y_first = std::max(0, plain.y0 - 1), y_last = std::min(s_.height - 1, plain.y1 + 1);
+    for (int y = y_first; y <= y_last; ++y) {
+      const uint64_t* here = Joined(y);
+      const uint64_t* above = y > plain.y0 && y - 1 >= 0 ? Joined(y - 1) : nullptr;
+      const uint64_t* below = y < plain.y1 && y + 1 < s_.height ? Joined(y + 1) : nullptr;
+      const uint64_t* mask = HybridRow(y);
+      uint64_t carry = 0;
+      for (int w = 0; w < words_; ++w) {
+        // The 4-neighbours of the region that are not in it.
+        uint64_t rim = here[w] << 1 | (w > 0 ? here[w - 1] >> 63 : 0) | here[w] >> 1 |
+                       (w + 1 < words_ ? here[w + 1] << 63 : 0);
+        if (above) rim |= above[w];
+        if (below) rim |= below[w];
+        const uint64_t c = rim & ~here[w] & mask[w];
+        uint64_t starts = c & ~(c << 1 | carry);
+        carry = c >> 63;
+        for (; starts; starts &= starts - 1) Push((w << 6) + std::countr_zero(starts), y);
+      }
+    }
+    return Flood</*kHybrid=*/true>(plain);
+  }
+
+ private:
+  uint64_t* Joined(int y) { return ws_.joined.data() + static_cast<size_t>(y) * words_; }
+  const uint8_t* Pixels(int y) const { return image_.ptr<uint8_t>(s_.y + y) + 3 * s_.x; }
+
+  const uint64_t* NearRow(int y) {
+    uint64_t* m = ws_.near_mask.data() + static_cast<size_t>(y) * words_;
+    if (!(ws_.row_state[y] & kNearDone)) {
+      NearRowMask(Pixels(y), s_.width, image_.dataend, ref_, tol2_, m);
+      if (y == seed_y_) m[seed_x_ >> 6] |= uint64_t{1} << (seed_x_ & 63);
+      ws_.row_state[y] |= kNearDone;
+    }
+    return m;
+  }
+  const uint64_t* HybridRow(int y) {
+    uint64_t* m = ws_.hybrid_mask.data() + static_cast<size_t>(y) * words_;
+    if (!(ws_.row_state[y] & kHybridDone)) {
+      const uint64_t* near = NearRow(y);
+      UnlikeRowMask(Pixels(y), s_.width, image_.dataend, background_, foreground2_, m);
+      for (int w = 0; w < words_; ++w) m[w] |= near[w];
+      ws_.row_state[y] |= kHybridDone;
+    }
+    return m;
+  }
+  const uint64_t* Mask(int y, bool hybrid) { return hybrid ? HybridRow(y) : NearRow(y); }
+
+  void Push(int x, int y) { ws_.stack[top_++] = static_cast<uint32_t>(y) << 16 | static_cast<uint32_t>(x); }
+
+  template <bool kHybrid>
+  Region Flood(Region region) {
+    while (top_ > 0) {
+      const uint32_t packed = ws_.stack[--top_];
+      const int x = static_cast<int>(packed & 0xffffu), y = static_cast<int>(packed >> 16);
+      uint64_t* const joined = Joined(y);
+      if (joined[x >> 6] >> (x & 63) & 1) continue;  // filled by another span meanwhile
+      const uint64_t* const mask = Mask(y, kHybrid);
+      const int xl = RunStart(mask, joined, x), xr = RunEnd(mask, joined, x, words_);
+      ForWordsOf(xl, xr, [&](int w, uint64_t bits) { joined[w] |= bits; });
+      region.count += xr - xl + 1;
+      if (stops_.Reached(xl, xr, y)) {
+        region.touches = true;
+        break;
+      }
+      region.x0 = std::min(region.x0, xl);
+      region.x1 = std::max(region.x1, xr);
+      region.y0 = std::min(region.y0, y);
+      region.y1 = std::max(region.y1, y);
+      for (const int ny : {y - 1, y + 1}) {
+        if (ny < 0 || ny >= s_.height) continue;
+        const uint64_t* const m = Mask(ny, kHybrid);
+        const uint64_t* const j = Joined(ny);
+        uint64_t carry = 0;
+        ForWordsOf(xl, xr, [&](int w, uint64_t bits) {
+          const uint64_t c = m[w] & ~j[w] & bits;
+          uint64_t starts = c & ~(c << 1 | carry);
+          carry = c >> 63;
+          for (; starts; starts &= starts - 1) Push((w << 6) + std::countr_zero(starts), ny);
+        });
+      }
+    }
+    return region;
+  }
+
+  static constexpr uint8_t kNearDone = 1, kHybridDone = 2;
+  const cv::Mat& image_;
+  const cv::Rect s_;
+  const Bgr ref_;
+  const int tol2_;
+  const std::array<Bgr, 8>& background_;
+  const int foreground2_;
+  WindowFitWorkspace& ws_;
+  const int words_;
+  const StopBorders stops_;
+  int seed_x_ = 0, seed_y_ = 0;
+  int top_ = 0;
+};
+
 }  // namespace
 
 std::string WindowFitOptions::Check() const {
@@ -198,6 +533,8 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
     std::array<Bgr, 8> ring;
     const int ring_n = RingColours(image, s, ring);
     const BackgroundColours background(ring, ring_n);
+    std::array<Bgr, 8> background_colours;  // the ring's colours, the missing ones repeating the first
+    for (int k = 0; k < 8; ++k) background_colours[k] = ring[k < ring_n ? k : 0];
     int best2 = -1;
     cv::Point seed = window.tl();
     // At most ~8x8 candidates: a large window (HD) is sampled on a grid,
@@ -251,18 +588,13 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
                                 static_cast<uint8_t>(ref.r));
       // 4. Fixed-range fill from the seed (the seed itself always joins, even
       // when the reference differs from it by more than the tolerance): the
-      // 4-connected region, filled span by span (below). Whether a pixel joins
-      // depends on its colour alone, so each pixel is tested once and its
-      // answer stamped.
+      // 4-connected region, filled span by span. Whether a pixel joins
+      // depends on its colour alone: the row-mask fill (RowMaskFill) tests
+      // whole rows of S at once; the reference fill below tests pixel by
+      // pixel and stamps each answer.
       const int foreground2 = static_cast<int>(std::floor(o.foreground_contrast * o.foreground_contrast));
-      struct Region {
-        int count = 0;
-        int x0 = 0, y0 = 0, x1 = 0, y1 = 0;  // bounding box, S-local, inclusive
-        bool touches = false;  // reached a border of S that is not the image's
-        cv::Rect Box(const cv::Rect& search) const {
-          return cv::Rect(x0 + search.x, y0 + search.y, x1 - x0 + 1, y1 - y0 + 1);
-        }
-      };
+      std::optional<RowMaskFill> rows;
+      if (o.row_mask_fill) rows.emplace(image, s, ref, tol2, background_colours, foreground2, ws);
       const int sw = s.width, sh = s.height;
       const int pw = sw + 2;  // the stamp grid's row: S plus the frame
       {
@@ -397,14 +729,15 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
       Region at_seed;  // the plain fill starts from the seed's box, no pixel counted
       at_seed.x0 = at_seed.x1 = seed.x - s.x;
       at_seed.y0 = at_seed.y1 = seed.y - s.y;
-      const Region plain = fill.template operator()<false>(at_seed);
+      const Region plain =
+          rows ? rows->Plain(seed.x - s.x, seed.y - s.y) : fill.template operator()<false>(at_seed);
       out.region_px = plain.count;
       if (plain.touches) {
         out.status = WindowFitStatus::kUnbounded;
         return out;
       }
       if (o.join_foreground) {
-        const Region hybrid = fill.template operator()<true>(plain);
+        const Region hybrid = rows ? rows->Hybrid(plain) : fill.template operator()<true>(plain);
         // How far the hybrid box reaches past the plain one, against the bound.
         const auto beyond_extension = [&] {
           if (o.max_hybrid_extension < 0) return false;

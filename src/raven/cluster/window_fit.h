@@ -186,6 +186,11 @@ struct WindowFitOptions {
   // but 0.51 phantoms. On the `hd` drive (4 px): crosswalk 0.79 -> 0.97,
   // merge-left 0.94 -> 0.97, x error p95 2.93 -> 2.57 %, 13.7 -> 16.1 ms.
   int second_fit_min_px = 4;
+  // How step 4 fills: true, a row of S tested at once into a bit mask (16
+  // pixels a step with AVX2) and the region grown on the masks; false, the
+  // reference fill, pixel by pixel. The same regions (tested), the row-mask
+  // fill in a fraction of the time.
+  bool row_mask_fill = true;
   // Step 6 (with features): edge band and densities as in
   // HistogramZoomOptions (the pipeline copies the zoom's).
   int edge_band_px = 2;
@@ -231,10 +236,15 @@ void AppendAlternativeBoxes(const WindowFit& fit, int window_index, std::vector<
                             std::vector<int>& of);
 
 struct WindowFitWorkspace {
-  // Per pixel of S with a one-pixel frame: the fill that last joined
-  // (stamp == join) or rejected (stamp == reject) it. A new fill takes new
-  // stamps, so nothing is cleared between fills; the frame is stamped
-  // rejected, so the fill needs no bounds tests.
+  // The row-mask fill (row_mask_fill): per row of S, 64-bit words of the
+  // plain test's answers, of the hybrid test's, and of the region; which
+  // rows' tests are done.
+  std::vector<uint64_t> near_mask, hybrid_mask, joined;
+  std::vector<uint8_t> row_state;
+  // The reference fill: per pixel of S with a one-pixel frame, the fill that
+  // last joined (stamp == join) or rejected (stamp == reject) it. A new fill
+  // takes new stamps, so nothing is cleared between fills; the frame is
+  // stamped rejected, so the fill needs no bounds tests.
   std::vector<uint32_t> stamp;
   uint32_t next_stamp = 1;
   std::vector<uint32_t> stack;  // fill stack: S-local (x, y), y in the high half

@@ -7,6 +7,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -563,6 +564,99 @@ TEST(WindowFit, BadInputsAndOptionsAreRefused) {
   std::vector<cv::Rect> windows = {cv::Rect(0, 0, 4, 4)};
   std::vector<WindowFit> fits;
   EXPECT_THROW(FitWindowsToColourRegions(img, windows, o, fits, ws), std::invalid_argument);
+}
+
+// The row-mask fill (the default) and the reference pixel-by-pixel fill give
+// the same fits, field by field: on clutter with signs, figures and faint
+// patches of random colours, from windows of every size and place - at the
+// image's corners (the last row's pixels, where a 16-pixel step would read
+// past the image), in images wider than one 64-bit mask word, with growth,
+// second fits, faint fits and the edge test.
+TEST(WindowFit, RowMaskFillGivesTheReferenceFillsFits) {
+  std::mt19937 rng(7);
+  int compared = 0, fitted = 0, unbounded = 0, faint = 0, face = 0, wide = 0;
+  for (const cv::Size size : {cv::Size(40, 30), cv::Size(160, 120), cv::Size(300, 90)}) {
+    for (int image = 0; image < 6; ++image) {
+      cv::Mat img = Clutter(size, rng());
+      std::vector<cv::Point> points;
+      std::uniform_int_distribution<int> colour(0, 255);
+      for (int k = 0; k < size.area() / 150; ++k) {
+        const int w = 2 + static_cast<int>(rng() % 30), h = 2 + static_cast<int>(rng() % 24);
+        const cv::Rect box(static_cast<int>(rng() % size.width) - 2, static_cast<int>(rng() % size.height) - 2, w, h);
+        const cv::Scalar c(colour(rng), colour(rng), colour(rng));
+        if (rng() % 3 == 0)
+          cv::circle(img, (box.tl() + box.br()) / 2, std::min(w, h) / 2, c, cv::FILLED);
+        else
+          cv::rectangle(img, box, c, cv::FILLED);
+        if (rng() % 2 == 0)  // a figure inside, of a colour near the face's or not
+          cv::rectangle(img, cv::Rect(box.x + w / 3, box.y + h / 3, std::max(1, w / 3), std::max(1, h / 3)),
+                        rng() % 2 ? c + cv::Scalar(20, -15, 10) : cv::Scalar(colour(rng), colour(rng), colour(rng)),
+                        cv::FILLED);
+        const std::vector<cv::Point> outline = Outline(box & cv::Rect(0, 0, size.width, size.height));
+        points.insert(points.end(), outline.begin(), outline.end());
+      }
+      std::sort(points.begin(), points.end(), [](const cv::Point& a, const cv::Point& b) {
+        return a.y != b.y ? a.y < b.y : a.x < b.x;
+      });
+      points.erase(std::unique(points.begin(), points.end()), points.end());
+      FeatureIntegral features;
+      features.Build(points, size);
+      for (int trial = 0; trial < 120; ++trial) {
+        const int w = 1 + static_cast<int>(rng() % std::min(size.width, 40)),
+                  h = 1 + static_cast<int>(rng() % std::min(size.height, 30));
+        cv::Rect window(static_cast<int>(rng() % (size.width - w + 1)),
+                        static_cast<int>(rng() % (size.height - h + 1)), w, h);
+        if (trial % 10 == 0) window.x = size.width - w, window.y = size.height - h;  // the last row
+        if (trial % 10 == 1) window.x = 0, window.y = 0;
+        WindowFitOptions o;
+        o.grow_on_low_contrast = trial % 3 == 0;
+        o.max_growths = static_cast<int>(trial % 3);
+        o.tolerance = 20 + static_cast<int>(rng() % 40);
+        o.faint_tolerance_ratio = trial % 4 == 0 ? 0 : 0.6;
+        o.margin_factor = trial % 5 == 0 ? 3.0 : 1.5;
+        WindowFitOptions reference = o;
+        reference.row_mask_fill = false;
+        const FeatureIntegral* f = trial % 2 ? &features : nullptr;
+        WindowFitWorkspace ws_rows, ws_ref;
+        const auto same = [&](const WindowFit& a, const WindowFit& b) {
+          ++compared;
+          EXPECT_EQ(a.status, b.status);
+          EXPECT_EQ(a.rect, b.rect);
+          EXPECT_EQ(a.region_px, b.region_px);
+          EXPECT_EQ(a.seed_contrast, b.seed_contrast);
+          EXPECT_EQ(a.reference, b.reference);
+          EXPECT_EQ(a.face_alternative, b.face_alternative);
+          if (a.face_alternative && b.face_alternative) {
+            EXPECT_EQ(a.face_rect, b.face_rect);
+          }
+          EXPECT_EQ(a.faint_alternative, b.faint_alternative);
+          if (a.faint_alternative && b.faint_alternative) {
+            EXPECT_EQ(a.faint_rect, b.faint_rect);
+          }
+          EXPECT_EQ(a.faint_face_alternative, b.faint_face_alternative);
+          fitted += a.status == WindowFitStatus::kFitted;
+          unbounded += a.status == WindowFitStatus::kUnbounded;
+          faint += a.faint_alternative;
+          face += a.face_alternative;
+        };
+        const WindowFit a = FitWindowToColourRegion(img, window, o, ws_rows, f);
+        const WindowFit b = FitWindowToColourRegion(img, window, reference, ws_ref, f);
+        same(a, b);
+        if (a.rect.width > 64) ++wide;
+        if (b.status == WindowFitStatus::kFitted)
+          same(FitSecondColourRegion(img, window, b.reference, o, ws_rows, f),
+               FitSecondColourRegion(img, window, b.reference, reference, ws_ref, f));
+      }
+    }
+  }
+  RecordProperty("compared", compared);
+  // The comparison covered every outcome.
+  EXPECT_GT(compared, 2500);
+  EXPECT_GT(fitted, 1000);
+  EXPECT_GT(unbounded, 50);
+  EXPECT_GT(faint, 20);
+  EXPECT_GT(face, 100);
+  EXPECT_GT(wide, 0);
 }
 
 }  // namespace
