@@ -330,6 +330,39 @@ RAVEN_TARGET_AVX2 void SumOverlapPair(const ColourBand& a, const ColourBand& b, 
   ContinueOverlap(a, b, o0, shift0, i0, partial0);
   ContinueOverlap(a, b, o1, shift1, i1, partial1);
 }
+
+// The error curve of a search in which every shift overlaps all of band a
+// (shift >= 0 and shift + na <= nb, as feature group correspondence's
+// perspective constraint gives, 3.6): eight neighbouring shifts per vector,
+// sample i of a against b's samples i + shift .. i + shift + 7, with four
+// accumulators by i mod 4 - the reference's partial sums, lane by lane, in
+// its order, so the same curve bit for bit. No per-shift bookkeeping: the
+// narrow windows of a 160x120 frame (6 px against 48 shifts) spent more on
+// it than on the distances. `first`: the first shift; n >= 8 shifts; the
+// last group ends at the last shift (it may repeat some of the one before).
+RAVEN_TARGET_AVX2 void FullOverlapCurveAvx2(const ColourBand& a, const ColourBand& b, int first, int n,
+                                            double* errors) {
+  const int na = a.size();
+  const double count = static_cast<double>(na);
+  for (int k0 = 0; k0 < n; k0 += 8) {
+    const int k = std::min(k0, n - 8);
+    __m256 acc[4] = {_mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps(), _mm256_setzero_ps()};
+    const float* pb = &b.b[first + k];
+    const float* pg = &b.g[first + k];
+    const float* pr = &b.r[first + k];
+    for (int i = 0; i < na; ++i) {
+      const __m256 db = _mm256_sub_ps(_mm256_set1_ps(a.b[i]), _mm256_loadu_ps(pb + i));
+      const __m256 dg = _mm256_sub_ps(_mm256_set1_ps(a.g[i]), _mm256_loadu_ps(pg + i));
+      const __m256 dr = _mm256_sub_ps(_mm256_set1_ps(a.r[i]), _mm256_loadu_ps(pr + i));
+      const __m256 d2 = _mm256_add_ps(_mm256_add_ps(_mm256_mul_ps(db, db), _mm256_mul_ps(dg, dg)),
+                                      _mm256_mul_ps(dr, dr));
+      acc[i & 3] = _mm256_add_ps(acc[i & 3], _mm256_sqrt_ps(d2));
+    }
+    alignas(32) float total[8];
+    _mm256_store_ps(total, _mm256_add_ps(_mm256_add_ps(acc[0], acc[1]), _mm256_add_ps(acc[2], acc[3])));
+    for (int l = 0; l < 8; ++l) errors[k + l] = static_cast<double>(total[l]) / count;
+  }
+}
 #endif
 
 }  // namespace
@@ -344,6 +377,12 @@ void ColourCrossErrors(const ColourBand& a, const ColourBand& b, const ColourCro
     const int n_shifts = options.max_shift - options.min_shift + 1;
     errors.resize(n_shifts);
     overlaps.resize(n_shifts);
+    if (n_shifts >= 8 && options.min_shift >= 0 && options.max_shift + a.size() <= b.size() &&
+        a.size() >= std::max(1, options.min_overlap)) {
+      FullOverlapCurveAvx2(a, b, options.min_shift, n_shifts, errors.data());
+      std::fill(overlaps.begin(), overlaps.end(), a.size());
+      return;
+    }
     const auto finish = [&](int k, const Overlap& o, const float* partial) {
       errors[k] = static_cast<double>(CombinePartialSums(partial)) / o.size();
     };

@@ -302,12 +302,26 @@ TEST(ColourCross, FastErrorCurveIsBitExactWithTheReference) {
     return band;
   };
   int compared = 0;
+  // Searches over every partial overlap (registration), and searches in
+  // which every shift overlaps the whole of a (feature group
+  // correspondence: a window against the band from its left edge on),
+  // which take their own kernel - with shift counts that are and are not
+  // multiples of its 8 lanes, from shift 0 or further on.
+  struct Search {
+    int na, nb, min_shift, max_shift;
+  };
+  std::vector<Search> searches;
   for (auto [na, nb] : {std::pair{1, 1}, std::pair{3, 7}, std::pair{5, 5}, std::pair{17, 161},
-                        std::pair{40, 1280}, std::pair{121, 121}}) {
+                        std::pair{40, 1280}, std::pair{121, 121}})
+    searches.push_back({na, nb, -na + 1, nb - 1});
+  for (const Search& s : {Search{6, 54, 0, 48}, Search{6, 14, 0, 8}, Search{1, 9, 0, 8}, Search{9, 60, 3, 47},
+                          Search{23, 100, 0, 77}, Search{4, 30, 0, 13}, Search{64, 300, 5, 200}})
+    searches.push_back(s);
+  for (const auto [na, nb, min_shift, max_shift] : searches) {
     const ColourBand a = random_band(na), b = random_band(nb);
     ColourCrossOptions options;
-    options.min_shift = -na + 1;
-    options.max_shift = nb - 1;
+    options.min_shift = min_shift;
+    options.max_shift = max_shift;
     options.min_overlap = 1;
     std::vector<double> fast, reference;
     std::vector<int> fast_overlaps, reference_overlaps;
@@ -324,7 +338,7 @@ TEST(ColourCross, FastErrorCurveIsBitExactWithTheReference) {
       }
     }
   }
-  EXPECT_GT(compared, 1000);
+  EXPECT_GT(compared, 2000);
 }
 
 // A textured fronto-parallel wall at a known subpixel disparity: both images
