@@ -465,7 +465,48 @@ struct InterpolatedMinimum {
 struct InterpolatedDerivatives {
   double d1 = 0, d2 = 0, sum = 0;
 };
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// The same, the four lanes in one vector: each lane the 2-lane loop's
+// operations in its order.
+RAVEN_TARGET_AVX2 InterpolatedDerivatives EvaluateInterpolatedAvx2(const double* terms, int padded,
+                                                                   double t) {
+  const double* ub = terms;
+  const double* ug = ub + padded;
+  const double* ur = ug + padded;
+  const double* vb = ur + padded;
+  const double* vg = vb + padded;
+  const double* vr = vg + padded;
+  const double* vv = vr + padded;
+  const __m256d vt = _mm256_set1_pd(t), tiny = _mm256_set1_pd(1e-12), one = _mm256_set1_pd(1.0);
+  __m256d s1 = _mm256_setzero_pd(), s2 = s1, sn = s1;
+  for (int k = 0; k < padded; k += 4) {
+    const __m256d bv = _mm256_loadu_pd(vb + k), gv = _mm256_loadu_pd(vg + k), rv = _mm256_loadu_pd(vr + k);
+    const __m256d wb = _mm256_add_pd(_mm256_loadu_pd(ub + k), _mm256_mul_pd(vt, bv));
+    const __m256d wg = _mm256_add_pd(_mm256_loadu_pd(ug + k), _mm256_mul_pd(vt, gv));
+    const __m256d wr = _mm256_add_pd(_mm256_loadu_pd(ur + k), _mm256_mul_pd(vt, rv));
+    const __m256d n = _mm256_sqrt_pd(
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(wb, wb), _mm256_mul_pd(wg, wg)), _mm256_mul_pd(wr, wr)));
+    sn = _mm256_add_pd(sn, n);
+    // 0 where n < tiny (a kink, or padding), else 1 / n.
+    const __m256d inv = _mm256_andnot_pd(_mm256_cmp_pd(n, tiny, _CMP_LT_OQ), _mm256_div_pd(one, n));
+    const __m256d slope = _mm256_mul_pd(
+        _mm256_add_pd(_mm256_add_pd(_mm256_mul_pd(wb, bv), _mm256_mul_pd(wg, gv)), _mm256_mul_pd(wr, rv)), inv);
+    s1 = _mm256_add_pd(s1, slope);
+    s2 = _mm256_add_pd(s2, _mm256_mul_pd(_mm256_sub_pd(_mm256_loadu_pd(vv + k), _mm256_mul_pd(slope, slope)), inv));
+  }
+  alignas(32) double d1[4], d2[4], sum[4];
+  _mm256_store_pd(d1, s1);
+  _mm256_store_pd(d2, s2);
+  _mm256_store_pd(sum, sn);
+  return {(d1[0] + d1[1]) + (d1[2] + d1[3]), (d2[0] + d2[1]) + (d2[2] + d2[3]),
+          (sum[0] + sum[1]) + (sum[2] + sum[3])};
+}
+#endif
+
 InterpolatedDerivatives EvaluateInterpolated(const double* terms, int padded, double t) {
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (CpuHasAvx2Fma()) return EvaluateInterpolatedAvx2(terms, padded, t);
+#endif
   const double* ub = terms;
   const double* ug = ub + padded;
   const double* ur = ug + padded;
