@@ -253,26 +253,6 @@ void UnlikeRowMask(const uint8_t* row, int width, const uint8_t* end, const std:
     if (UnlikePixel(row + 3 * x, colours, foreground2)) out[x >> 6] |= uint64_t{1} << (x & 63);
 }
 
-// The run of set bits of `avail` (per word: mask & ~joined) around bit x,
-// which is set: its first and last bit.
-inline int RunStart(const uint64_t* mask, const uint64_t* joined, int x) {
-  int w = x >> 6;
-  uint64_t gaps = ~(mask[w] & ~joined[w]) & ((uint64_t{2} << (x & 63)) - 1);  // bits <= x
-  while (gaps == 0) {
-    if (--w < 0) return 0;
-    gaps = ~(mask[w] & ~joined[w]);
-  }
-  return (w << 6) + 64 - std::countl_zero(gaps);
-}
-inline int RunEnd(const uint64_t* mask, const uint64_t* joined, int x, int words) {
-  int w = x >> 6;
-  uint64_t gaps = ~(mask[w] & ~joined[w]) & (~uint64_t{0} << (x & 63));  // bits >= x
-  while (gaps == 0) {
-    if (++w == words) return (words << 6) - 1;
-    gaps = ~(mask[w] & ~joined[w]);
-  }
-  return (w << 6) + std::countr_zero(gaps) - 1;
-}
 // Bits a..b of a row, one word at a time: fn(word, bits).
 template <typename Fn>
 inline void ForWordsOf(int a, int b, Fn&& fn) {
@@ -305,7 +285,8 @@ struct StopBorders {
 };
 
 // The plain fill and its hybrid extension in one search region, on row
-// masks computed when the fill first reaches a row.
+// masks computed a 64-pixel word at a time when the fill first reads the
+// word (a fill in a wide S, hd, reads a few words of the rows it reaches).
 class RowMaskFill {
  public:
   RowMaskFill(const cv::Mat& image, const cv::Rect& s, const Bgr& ref, int tol2,
@@ -317,9 +298,9 @@ class RowMaskFill {
       ws.near_mask.resize(cells);
       ws.hybrid_mask.resize(cells);
       ws.joined.resize(cells);
+      ws.word_state.resize(cells);
     }
-    if (ws.row_state.size() < static_cast<size_t>(s.height)) ws.row_state.resize(s.height);
-    std::fill(ws.row_state.begin(), ws.row_state.begin() + s.height, uint8_t{0});
+    std::fill(ws.word_state.begin(), ws.word_state.begin() + static_cast<std::ptrdiff_t>(cells), uint8_t{0});
     std::fill(ws.joined.begin(), ws.joined.begin() + static_cast<std::ptrdiff_t>(cells), uint64_t{0});
     // At most two pushes per pixel (from the spans above and below it) and
     // one per pixel of the hybrid extension's start: fewer than 3 (area + 1).
@@ -345,19 +326,20 @@ class RowMaskFill {
   Region Hybrid(const Region& plain) {
     top_ = 0;
     const int y_first = std::max(0, plain.y0 - 1), y_last = std::min(s_.height - 1, plain.y1 + 1);
+    // The region's 4-neighbours lie within its box grown by one.
+    const int w_first = std::max(0, plain.x0 - 1) >> 6, w_last = std::min(s_.width - 1, plain.x1 + 1) >> 6;
     for (int y = y_first; y <= y_last; ++y) {
       const uint64_t* here = Joined(y);
-      const uint64_t* above = y > plain.y0 && y - 1 >= 0 ? Joined(y - 1) : nullptr;
-      const uint64_t* below = y < plain.y1 && y + 1 < s_.height ? Joined(y + 1) : nullptr;
-      const uint64_t* mask = HybridRow(y);
+      const uint64_t* above = y > plain.y0 ? Joined(y - 1) : nullptr;
+      const uint64_t* below = y < plain.y1 ? Joined(y + 1) : nullptr;
       uint64_t carry = 0;
-      for (int w = 0; w < words_; ++w) {
-        // The 4-neighbours of the region that are not in it.
+      for (int w = w_first; w <= w_last; ++w) {
         uint64_t rim = here[w] << 1 | (w > 0 ? here[w - 1] >> 63 : 0) | here[w] >> 1 |
                        (w + 1 < words_ ? here[w + 1] << 63 : 0);
         if (above) rim |= above[w];
         if (below) rim |= below[w];
-        const uint64_t c = rim & ~here[w] & mask[w];
+        rim &= ~here[w];
+        const uint64_t c = rim ? rim & MaskWord<true>(y, w) : 0;
         uint64_t starts = c & ~(c << 1 | carry);
         carry = c >> 63;
         for (; starts; starts &= starts - 1) Push((w << 6) + std::countr_zero(starts), y);
@@ -368,28 +350,59 @@ class RowMaskFill {
 
  private:
   uint64_t* Joined(int y) { return ws_.joined.data() + static_cast<size_t>(y) * words_; }
+
+  // Word w of row y of the plain test's mask (kHybrid false) or the hybrid
+  // test's, computed on first use.
+  template <bool kHybrid>
+  uint64_t MaskWord(int y, int w) {
+    const size_t at = static_cast<size_t>(y) * words_ + w;
+    uint8_t& state = ws_.word_state[at];
+    if (!(state & kNearDone)) {
+      const int x0 = w << 6;
+      NearRowMask(Pixels(y) + 3 * x0, std::min(64, s_.width - x0), image_.dataend, ref_, tol2_,
+                  &ws_.near_mask[at]);
+      if (y == seed_y_ && w == seed_x_ >> 6) ws_.near_mask[at] |= uint64_t{1} << (seed_x_ & 63);
+      state |= kNearDone;
+    }
+    if constexpr (!kHybrid) {
+      return ws_.near_mask[at];
+    } else {
+      if (!(state & kHybridDone)) {
+        const int x0 = w << 6;
+        UnlikeRowMask(Pixels(y) + 3 * x0, std::min(64, s_.width - x0), image_.dataend, background_,
+                      foreground2_, &ws_.hybrid_mask[at]);
+        ws_.hybrid_mask[at] |= ws_.near_mask[at];
+        state |= kHybridDone;
+      }
+      return ws_.hybrid_mask[at];
+    }
+  }
   const uint8_t* Pixels(int y) const { return image_.ptr<uint8_t>(s_.y + y) + 3 * s_.x; }
 
-  const uint64_t* NearRow(int y) {
-    uint64_t* m = ws_.near_mask.data() + static_cast<size_t>(y) * words_;
-    if (!(ws_.row_state[y] & kNearDone)) {
-      NearRowMask(Pixels(y), s_.width, image_.dataend, ref_, tol2_, m);
-      if (y == seed_y_) m[seed_x_ >> 6] |= uint64_t{1} << (seed_x_ & 63);
-      ws_.row_state[y] |= kNearDone;
+  // The run of joinable, not yet joined pixels of row y around x (which is
+  // one): its first and last column.
+  template <bool kHybrid>
+  int RunStart(int y, int x) {
+    const uint64_t* joined = Joined(y);
+    int w = x >> 6;
+    uint64_t gaps = ~(MaskWord<kHybrid>(y, w) & ~joined[w]) & ((uint64_t{2} << (x & 63)) - 1);  // bits <= x
+    while (gaps == 0) {
+      if (--w < 0) return 0;
+      gaps = ~(MaskWord<kHybrid>(y, w) & ~joined[w]);
     }
-    return m;
+    return (w << 6) + 64 - std::countl_zero(gaps);
   }
-  const uint64_t* HybridRow(int y) {
-    uint64_t* m = ws_.hybrid_mask.data() + static_cast<size_t>(y) * words_;
-    if (!(ws_.row_state[y] & kHybridDone)) {
-      const uint64_t* near = NearRow(y);
-      UnlikeRowMask(Pixels(y), s_.width, image_.dataend, background_, foreground2_, m);
-      for (int w = 0; w < words_; ++w) m[w] |= near[w];
-      ws_.row_state[y] |= kHybridDone;
+  template <bool kHybrid>
+  int RunEnd(int y, int x) {
+    const uint64_t* joined = Joined(y);
+    int w = x >> 6;
+    uint64_t gaps = ~(MaskWord<kHybrid>(y, w) & ~joined[w]) & (~uint64_t{0} << (x & 63));  // bits >= x
+    while (gaps == 0) {
+      if (++w == words_) return (words_ << 6) - 1;
+      gaps = ~(MaskWord<kHybrid>(y, w) & ~joined[w]);
     }
-    return m;
+    return (w << 6) + std::countr_zero(gaps) - 1;
   }
-  const uint64_t* Mask(int y, bool hybrid) { return hybrid ? HybridRow(y) : NearRow(y); }
 
   void Push(int x, int y) { ws_.stack[top_++] = static_cast<uint32_t>(y) << 16 | static_cast<uint32_t>(x); }
 
@@ -400,8 +413,7 @@ class RowMaskFill {
       const int x = static_cast<int>(packed & 0xffffu), y = static_cast<int>(packed >> 16);
       uint64_t* const joined = Joined(y);
       if (joined[x >> 6] >> (x & 63) & 1) continue;  // filled by another span meanwhile
-      const uint64_t* const mask = Mask(y, kHybrid);
-      const int xl = RunStart(mask, joined, x), xr = RunEnd(mask, joined, x, words_);
+      const int xl = RunStart<kHybrid>(y, x), xr = RunEnd<kHybrid>(y, x);
       ForWordsOf(xl, xr, [&](int w, uint64_t bits) { joined[w] |= bits; });
       region.count += xr - xl + 1;
       if (stops_.Reached(xl, xr, y)) {
@@ -414,11 +426,10 @@ class RowMaskFill {
       region.y1 = std::max(region.y1, y);
       for (const int ny : {y - 1, y + 1}) {
         if (ny < 0 || ny >= s_.height) continue;
-        const uint64_t* const m = Mask(ny, kHybrid);
         const uint64_t* const j = Joined(ny);
         uint64_t carry = 0;
         ForWordsOf(xl, xr, [&](int w, uint64_t bits) {
-          const uint64_t c = m[w] & ~j[w] & bits;
+          const uint64_t c = MaskWord<kHybrid>(ny, w) & ~j[w] & bits;
           uint64_t starts = c & ~(c << 1 | carry);
           carry = c >> 63;
           for (; starts; starts &= starts - 1) Push((w << 6) + std::countr_zero(starts), ny);

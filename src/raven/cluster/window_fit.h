@@ -237,10 +237,10 @@ void AppendAlternativeBoxes(const WindowFit& fit, int window_index, std::vector<
 
 struct WindowFitWorkspace {
   // The row-mask fill (row_mask_fill): per row of S, 64-bit words of the
-  // plain test's answers, of the hybrid test's, and of the region; which
-  // rows' tests are done.
+  // plain test's answers, of the hybrid test's, and of the region; per
+  // word, which tests are done.
   std::vector<uint64_t> near_mask, hybrid_mask, joined;
-  std::vector<uint8_t> row_state;
+  std::vector<uint8_t> word_state;
   // The reference fill: per pixel of S with a one-pixel frame, the fill that
   // last joined (stamp == join) or rejected (stamp == reject) it. A new fill
   // takes new stamps, so nothing is cleared between fills; the frame is
