@@ -47,6 +47,8 @@ struct RunFlags {
   int second_fit_px = RavenPipelineOptions{}.window_fit.second_fit_min_px;
   double hybrid_extension = RavenPipelineOptions{}.window_fit.max_hybrid_extension;
   double faint_fit = RavenPipelineOptions{}.window_fit.faint_tolerance_ratio;
+  double fit_min_fill = RavenPipelineOptions{}.window_fit.min_fill_ratio;
+  int fit_min_fill_box = RavenPipelineOptions{}.window_fit.min_fill_box_px;
   std::string low_contrast_windows = "drop";
   std::string merge = "none";
   std::string subpixel = "interpolated";
@@ -229,6 +231,19 @@ Command AddRunCommand(CLI::App& root) {
                   "drives the targets' confidence 0.969 against 0.955 off, yield 0.95 against 0.88, "
                   "phantoms 0.17 against 0.16 a frame)")
       ->check(CLI::Range(0.0, 0.99));
+  app->add_option("--fit-min-fill", flags->fit_min_fill,
+                  "--fit-windows: a hybrid colour region (a sign's face with its figure) whose box "
+                  "has at least --fit-min-fill-box pixels must fill at least this share of it, its "
+                  "holes counted in, or the face's own colour region is kept (a face is compact: "
+                  "a triangle or a diamond fills half its box; a region that is not leaked along "
+                  "the clutter, a tree crown's shadows into the next crown; default 0.45; 0: off; "
+                  "on the raven drives 0.133 phantoms a frame against 0.150 off, hd 0.87 against "
+                  "0.95, every target's confidence the same)")
+      ->check(CLI::Range(0.0, 1.0));
+  app->add_option("--fit-min-fill-box", flags->fit_min_fill_box,
+                  "--fit-windows: the smallest box, in pixels, whose hybrid region --fit-min-fill "
+                  "tests (default 30: a smaller region's share is too coarse to tell)")
+      ->check(CLI::Range(1, 100000000));
   app->add_option("--low-contrast-windows", flags->low_contrast_windows,
                   "--fit-windows: zoom windows on nothing conspicuous (no pixel stands out from "
                   "the colours around the window: road, lawn, sky, facade) are dropped before "
@@ -447,6 +462,8 @@ Command AddRunCommand(CLI::App& root) {
     options.window_fit.second_fit_min_px = f.second_fit_px;
     options.window_fit.max_hybrid_extension = f.hybrid_extension;
     options.window_fit.faint_tolerance_ratio = f.faint_fit;
+    options.window_fit.min_fill_ratio = f.fit_min_fill;
+    options.window_fit.min_fill_box_px = f.fit_min_fill_box;
     options.correspond_low_contrast_windows = f.low_contrast_windows == "keep";
     if (f.bin_px > 0) options.zoom_bin_fraction = static_cast<double>(f.bin_px) / rig_model.image_width;
     if (f.bin_threshold > 0) options.zoom.bin_threshold_per_px = f.bin_threshold;

@@ -6,6 +6,7 @@
 #include <array>
 #include <bit>
 #include <cmath>
+#include <limits>
 #include <optional>
 #include <stdexcept>
 
@@ -284,6 +285,26 @@ struct StopBorders {
   bool Reached(int xl, int xr, int y) const { return xl == x0 || xr == x1 || y == y0 || y == y1; }
 };
 
+// Each row's first and last filled column (step 5b's row-span hull): reset
+// for a search region of `rows` rows, widened by each filled span.
+void ResetSpans(WindowFitWorkspace& ws, int rows) {
+  ws.span_first.assign(static_cast<size_t>(rows), std::numeric_limits<int>::max());
+  ws.span_last.assign(static_cast<size_t>(rows), -1);
+}
+inline void RecordSpan(WindowFitWorkspace& ws, int y, int xl, int xr) {
+  ws.span_first[y] = std::min(ws.span_first[y], xl);
+  ws.span_last[y] = std::max(ws.span_last[y], xr);
+}
+// The pixels of the region's row-span hull: per row, from its first to its
+// last pixel (a ring's or a figure's holes filled, the gaps between a
+// leak's branches not).
+int SpanHull(const WindowFitWorkspace& ws, const Region& region) {
+  int hull = 0;
+  for (int y = region.y0; y <= region.y1; ++y)
+    if (ws.span_last[y] >= ws.span_first[y]) hull += ws.span_last[y] - ws.span_first[y] + 1;
+  return hull;
+}
+
 // The plain fill and its hybrid extension in one search region, on row
 // masks computed a 64-pixel word at a time when the fill first reads the
 // word (a fill in a wide S, hd, reads a few words of the rows it reaches).
@@ -415,6 +436,7 @@ class RowMaskFill {
       if (joined[x >> 6] >> (x & 63) & 1) continue;  // filled by another span meanwhile
       const int xl = RunStart<kHybrid>(y, x), xr = RunEnd<kHybrid>(y, x);
       ForWordsOf(xl, xr, [&](int w, uint64_t bits) { joined[w] |= bits; });
+      RecordSpan(ws_, y, xl, xr);
       region.count += xr - xl + 1;
       if (stops_.Reached(xl, xr, y)) {
         region.touches = true;
@@ -475,6 +497,9 @@ std::string WindowFitOptions::Check() const {
   if (faint_reach_px < 0) return "faint_reach_px: must be >= 0";
   if (faint_min_side_px < 1) return "faint_min_side_px: must be >= 1";
   if (min_region_px < 1) return "min_region_px: must be >= 1";
+  if (!(std::isfinite(min_fill_ratio) && min_fill_ratio >= 0 && min_fill_ratio <= 1))
+    return "min_fill_ratio: must be in [0, 1]";
+  if (min_fill_box_px < 1) return "min_fill_box_px: must be >= 1";
   if (second_fit_min_px < 0) return "second_fit_min_px: must be >= 0";
   if (edge_band_px < 1) return "edge_band_px: must be >= 1";
   if (!(std::isfinite(min_edge_density) && min_edge_density >= 0))
@@ -703,6 +728,7 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
           while (can_join(xl - 1, y)) --xl;
           while (can_join(xr + 1, y)) ++xr;
           for (int i = xl; i <= xr; ++i) row[i] = joined;
+          RecordSpan(ws, y, xl, xr);
           region.count += xr - xl + 1;
           if (xl == stop_x0 || xr == stop_x1 || y == stop_y0 || y == stop_y1) {
             region.touches = true;
@@ -732,6 +758,14 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
         for (int k = 0; k < 4; ++k) ok = ok && e.density[k] >= o.min_each_edge_density;
         return ok;
       };
+      // 5b. A hybrid region filling less of its box's than min_fill_ratio
+      // (by its row-span hull; a box at least min_fill_box_px large) is not
+      // a face with its figure but the foreground test leaking along the
+      // clutter.
+      const auto compact = [&](const Region& region, int hull) {
+        const int area = (region.x1 - region.x0 + 1) * (region.y1 - region.y0 + 1);
+        return area < o.min_fill_box_px || hull >= o.min_fill_ratio * area;
+      };
       // 4-6: the hybrid fill's region when it passes 5 and 6 (join_foreground),
       // else the plain fill's. The plain fill runs first: the hybrid region
       // contains the plain one (its test is the plain test or another), so when
@@ -740,6 +774,7 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
       Region at_seed;  // the plain fill starts from the seed's box, no pixel counted
       at_seed.x0 = at_seed.x1 = seed.x - s.x;
       at_seed.y0 = at_seed.y1 = seed.y - s.y;
+      ResetSpans(ws, sh);
       const Region plain =
           rows ? rows->Plain(seed.x - s.x, seed.y - s.y) : fill.template operator()<false>(at_seed);
       out.region_px = plain.count;
@@ -749,6 +784,7 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
       }
       if (o.join_foreground) {
         const Region hybrid = rows ? rows->Hybrid(plain) : fill.template operator()<true>(plain);
+        const int hybrid_hull = hybrid.touches ? 0 : SpanHull(ws, hybrid);
         // How far the hybrid box reaches past the plain one, against the bound.
         const auto beyond_extension = [&] {
           if (o.max_hybrid_extension < 0) return false;
@@ -762,7 +798,8 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
           out.status = WindowFitStatus::kUnbounded;
           return out;
         }
-        if (!hybrid.touches && hybrid.count >= o.min_region_px && edge_supported(hybrid.Box(s))) {
+        if (!hybrid.touches && hybrid.count >= o.min_region_px && compact(hybrid, hybrid_hull) &&
+            edge_supported(hybrid.Box(s))) {
           if (beyond_extension() && plain.count >= o.min_region_px && edge_supported(plain.Box(s))) {
             out.face_alternative = true;
             out.face_rect = plain.Box(s);

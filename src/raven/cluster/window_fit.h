@@ -172,6 +172,29 @@ struct WindowFitOptions {
   int faint_min_side_px = 2;
   // Smallest region, pixels.
   int min_region_px = 4;
+  // Step 5b: a hybrid region (join_foreground) whose box has at least
+  // min_fill_box_px pixels must fill at least min_fill_ratio of it, its
+  // holes counted in (the row-span hull: per row, from the region's first
+  // pixel to its last), or the plain region is kept, as when the hybrid
+  // one fails step 6. The hybrid fill is for a sign's figure inside its
+  // face, and a face is compact (a triangle or a diamond fills half its
+  // box, a disc 0.79); a hybrid region that is not has leaked along the
+  // clutter, pixels unlike every ring colour joining far past the face (a
+  // tree crown's dark shadows into the next crown), and its box, half on
+  // the sky, was ranged at the trees. Measured (seeds 1-3 at 160x120 with
+  // their calibrated rigs, pooled over normalized distance 5-40; held-out
+  // seeds 4 and 5; the `hd` drive), off -> 0.45: phantoms a frame 0.150 ->
+  // 0.133, seed 4 0.217 -> 0.200, seed 5 0.383 -> 0.367, hd 0.95 -> 0.87,
+  // nominal rig 0.172 -> 0.161; every target's confidence and the hd x / y
+  // / z errors unchanged; |w| / |h| 10.8 / 14.7 -> 10.6 / 14.8 %. 0.5:
+  // 0.122, 0.200, 0.367, hd 0.83, |h| 15.0 % (a triangle with its
+  // anti-aliased rim lost is near 0.5); 0.6: crosswalk 0.94 -> 0.93, seed
+  // 5's 0.86 -> 0.83. The plain region tested too: 0.122 at 160x120 with
+  // the window left as the zoom made it, but hd phantoms 1.00 and x p95
+  // 2.6 -> 2.9 %; without the hull (the region's own pixels): seed 4's
+  // yield 0.97 -> 0.94 (its plain region is the red border ring). 0: off.
+  double min_fill_ratio = 0.45;
+  int min_fill_box_px = 30;
   // Beyond step 3: a zoom window both of whose sides are at least this many
   // pixels may hold two conspicuous colour regions (a sign before a tree's
   // dark shadow, whose seed wins the window); it is fitted a second time
@@ -249,6 +272,8 @@ struct WindowFitWorkspace {
   uint32_t next_stamp = 1;
   std::vector<uint32_t> stack;  // fill stack: S-local (x, y), y in the high half
   std::vector<uint32_t> rejected;  // the plain fill's rejected pixels, packed as on the stack
+  // Per row of S, the region's first and last column (step 5b).
+  std::vector<int> span_first, span_last;
 };
 
 // image: CV_8UC3 (the right image the windows are on); window: inside the

@@ -87,7 +87,8 @@ TEST(RavenCli, RunWritesOneLinePerFrame) {
 
 // The second colour fits (--second-fit-px), the interior test
 // (--interior-test), the face boxes (--hybrid-extension), the faint fits
-// (--faint-fit), the low-contrast windows (--low-contrast-windows) and the
+// (--faint-fit), the compactness test (--fit-min-fill), the low-contrast
+// windows (--low-contrast-windows) and the
 // world limit over the road (--max-height-m) are wired to the pipeline:
 // turning each off changes what three frames of the raven drive give; bad
 // values are usage errors.
@@ -117,8 +118,10 @@ TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   EXPECT_NE(objects("--low-contrast-windows keep"), defaults);
   EXPECT_NE(objects("--max-height-m 0"), defaults);
   EXPECT_NE(objects("--patch-check 0"), defaults);
+  EXPECT_NE(objects("--fit-min-fill 0.9"), defaults);
+  EXPECT_NE(objects("--fit-min-fill 0.9 --fit-min-fill-box 100000"), objects("--fit-min-fill 0.9"));
   EXPECT_EQ(objects("--second-fit-px 4 --interior-test on --hybrid-extension 0.25 --faint-fit 0.6 "
-                    "--low-contrast-windows drop --patch-check 0.85"),
+                    "--low-contrast-windows drop --patch-check 0.85 --fit-min-fill 0.4 --fit-min-fill-box 30"),
             defaults);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --interior-test maybe").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --second-fit-px -1").exit_status, 2);
@@ -127,6 +130,8 @@ TEST(RavenCli, RunWindowFitAndWindowTestSwitches) {
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --low-contrast-windows maybe").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --max-height-m -1").exit_status, 2);
   EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --patch-check -1").exit_status, 2);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --fit-min-fill 2").exit_status, 2);
+  EXPECT_EQ(RunRaven("run --quiet --sequence " + (dir / "seq") + " --fit-min-fill-box 0").exit_status, 2);
 }
 
 // CONTRACT: OpenCV stereo_calib's intrinsics.yml + extrinsics.yml, given

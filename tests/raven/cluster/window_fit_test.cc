@@ -559,11 +559,63 @@ TEST(WindowFit, BadInputsAndOptionsAreRefused) {
   EXPECT_TRUE(names("faint_reach_px", [](WindowFitOptions& o) { o.faint_reach_px = -1; }));
   EXPECT_TRUE(names("faint_min_side_px", [](WindowFitOptions& o) { o.faint_min_side_px = 0; }));
   EXPECT_TRUE(names("min_region_px", [](WindowFitOptions& o) { o.min_region_px = 0; }));
+  EXPECT_TRUE(names("min_fill_ratio", [](WindowFitOptions& o) { o.min_fill_ratio = 1.5; }));
+  EXPECT_TRUE(names("min_fill_box_px", [](WindowFitOptions& o) { o.min_fill_box_px = 0; }));
   WindowFitOptions o;
   o.min_region_px = 0;
   std::vector<cv::Rect> windows = {cv::Rect(0, 0, 4, 4)};
   std::vector<WindowFit> fits;
   EXPECT_THROW(FitWindowsToColourRegions(img, windows, o, fits, ws), std::invalid_argument);
+}
+
+// Step 5b: a hybrid region that fills too little of its box is the
+// foreground test leaking along the clutter, not a face with its figure:
+// the plain region (the face) is kept. Holes count as filled (the row-span
+// hull): a ring of two colours around clutter keeps its hybrid box.
+TEST(WindowFit, AHybridRegionFillingLittleOfItsBoxFallsBackToThePlainOne) {
+  const cv::Scalar kDarkBlue(120, 20, 20);  // unlike the clutter and the red
+  cv::Mat img = Clutter({80, 60}, 5);
+  const cv::Rect face(30, 20, 8, 8);
+  cv::rectangle(img, face, kSignRed, cv::FILLED);
+  // A staircase of dark blue 3x3 steps from the face's corner, each sharing
+  // a corner pixel with the next: the hybrid region's box 24x24, its hull
+  // about a quarter of it.
+  for (int k = 0; k < 8; ++k) cv::rectangle(img, cv::Rect(37 + 2 * k, 27 + 2 * k, 3, 3), kDarkBlue, cv::FILLED);
+  const cv::Rect leaked(30, 20, 24, 24);
+  const cv::Rect window(30, 20, 6, 6);
+  for (const bool row_mask_fill : {true, false}) {
+    SCOPED_TRACE(row_mask_fill ? "row-mask fill" : "reference fill");
+    WindowFitWorkspace ws;
+    WindowFitOptions o;
+    o.row_mask_fill = row_mask_fill;
+    o.margin_factor = 4;  // S holds the whole staircase, its ring on the clutter
+    WindowFit f = FitWindowToColourRegion(img, window, o, ws);
+    ASSERT_EQ(f.status, WindowFitStatus::kFitted) << WindowFitStatusName(f.status);
+    EXPECT_EQ(f.rect, face);
+    EXPECT_EQ(f.region_px, face.area() - 1);  // the first step took the face's corner pixel
+    o.min_fill_ratio = 0;
+    f = FitWindowToColourRegion(img, window, o, ws);
+    EXPECT_EQ(f.rect, leaked);
+    // Under min_fill_box_px the test does not apply.
+    o.min_fill_ratio = 0.45;
+    o.min_fill_box_px = leaked.area() + 1;
+    EXPECT_EQ(FitWindowToColourRegion(img, window, o, ws).rect, leaked);
+
+    // A ring two pixels thick, red above and dark blue below, around
+    // clutter: 144 of its box's 400 px (0.36), its hull the whole box.
+    const cv::Mat clutter = Clutter({80, 60}, 6);
+    cv::Mat ring_img = clutter.clone();
+    const cv::Rect ring(30, 20, 20, 20), inside(32, 22, 16, 16);
+    cv::rectangle(ring_img, ring, kSignRed, cv::FILLED);
+    cv::rectangle(ring_img, cv::Rect(30, 30, 20, 10), kDarkBlue, cv::FILLED);
+    clutter(inside).copyTo(ring_img(inside));
+    WindowFitOptions r;
+    r.row_mask_fill = row_mask_fill;
+    const WindowFit g = FitWindowToColourRegion(ring_img, cv::Rect(28, 18, 6, 6), r, ws);
+    ASSERT_EQ(g.status, WindowFitStatus::kFitted) << WindowFitStatusName(g.status);
+    EXPECT_EQ(g.rect, ring);
+    EXPECT_EQ(g.region_px, 20 * 20 - 16 * 16);
+  }
 }
 
 // The row-mask fill (the default) and the reference pixel-by-pixel fill give
