@@ -42,6 +42,9 @@
 //     least min_region_px pixels and does not reach S's border (an object
 //     larger than S: S is grown by growth_factor, up to max_growths times,
 //     and the fill repeated). Otherwise the window stays as the zoom made it.
+//  5b. A hybrid region must be compact (min_fill_ratio of its box, holes
+//     counted in), or the plain region is kept: a face with its figure is
+//     compact, a foreground test leaking along the clutter is not.
 //  6. Given the feature points (the zoom's FeatureIntegral), the fitted
 //     window must pass the zoom's own acceptance test (3.5): collective edge
 //     density and each edge's floor. A region that filled a stretch of road,
