@@ -633,7 +633,7 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
       if (o.row_mask_fill) rows.emplace(image, s, ref, tol2, background_colours, foreground2, ws);
       const int sw = s.width, sh = s.height;
       const int pw = sw + 2;  // the stamp grid's row: S plus the frame
-      {
+      if (!rows) {  // the reference fill's stamps (the row-mask fill sized its own buffers)
         const size_t padded = static_cast<size_t>(pw) * (sh + 2);
         if (ws.stamp.size() < padded) ws.stamp.resize(padded, 0);
         // At most one push per run of joinable pixels in the rows above and
@@ -642,10 +642,10 @@ WindowFit Fit(const cv::Mat& image, const cv::Rect& window, const WindowFitOptio
         const size_t stack_size = 3 * static_cast<size_t>(s.area()) + 3;
         if (ws.stack.size() < stack_size) ws.stack.resize(stack_size);
         if (ws.rejected.size() < static_cast<size_t>(s.area())) ws.rejected.resize(s.area());
-      }
-      if (ws.next_stamp > UINT32_MAX - 6) {  // after ~7e8 fits: start again
-        std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
-        ws.next_stamp = 1;
+        if (ws.next_stamp > UINT32_MAX - 6) {  // after ~7e8 fits: start again
+          std::fill(ws.stamp.begin(), ws.stamp.end(), 0);
+          ws.next_stamp = 1;
+        }
       }
       uint32_t* const stamp = ws.stamp.data();
       uint32_t* const stack = ws.stack.data();

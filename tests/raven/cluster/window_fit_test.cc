@@ -7,7 +7,6 @@
 
 #include <algorithm>
 #include <cmath>
-#include <cstdio>
 #include <random>
 #include <vector>
 
@@ -701,7 +700,6 @@ TEST(WindowFit, RowMaskFillGivesTheReferenceFillsFits) {
       }
     }
   }
-  RecordProperty("compared", compared);
   // The comparison covered every outcome.
   EXPECT_GT(compared, 2500);
   EXPECT_GT(fitted, 1000);
