@@ -1,6 +1,7 @@
 #include "raven/band/colour_band.h"
 
 #include <algorithm>
+#include <array>
 #include <cstring>
 #include <limits>
 #include <stdexcept>
@@ -465,18 +466,19 @@ struct InterpolatedMinimum {
 struct InterpolatedDerivatives {
   double d1 = 0, d2 = 0, sum = 0;
 };
+// The seven rows of `padded` terms: u (b, g, r), v (b, g, r), |v|^2.
+inline std::array<const double*, 7> TermRows(const double* terms, int padded) {
+  std::array<const double*, 7> rows;
+  for (int k = 0; k < 7; ++k) rows[k] = terms + static_cast<size_t>(k) * padded;
+  return rows;
+}
+
 #ifdef RAVEN_HAVE_AVX2_TARGET
 // The same, the four lanes in one vector: each lane the 2-lane loop's
 // operations in its order.
 RAVEN_TARGET_AVX2 InterpolatedDerivatives EvaluateInterpolatedAvx2(const double* terms, int padded,
                                                                    double t) {
-  const double* ub = terms;
-  const double* ug = ub + padded;
-  const double* ur = ug + padded;
-  const double* vb = ur + padded;
-  const double* vg = vb + padded;
-  const double* vr = vg + padded;
-  const double* vv = vr + padded;
+  const auto [ub, ug, ur, vb, vg, vr, vv] = TermRows(terms, padded);
   const __m256d vt = _mm256_set1_pd(t), tiny = _mm256_set1_pd(1e-12), one = _mm256_set1_pd(1.0);
   __m256d s1 = _mm256_setzero_pd(), s2 = s1, sn = s1;
   for (int k = 0; k < padded; k += 4) {
@@ -507,13 +509,7 @@ InterpolatedDerivatives EvaluateInterpolated(const double* terms, int padded, do
 #ifdef RAVEN_HAVE_AVX2_TARGET
   if (CpuHasAvx2Fma()) return EvaluateInterpolatedAvx2(terms, padded, t);
 #endif
-  const double* ub = terms;
-  const double* ug = ub + padded;
-  const double* ur = ug + padded;
-  const double* vb = ur + padded;
-  const double* vg = vb + padded;
-  const double* vr = vg + padded;
-  const double* vv = vr + padded;
+  const auto [ub, ug, ur, vb, vg, vr, vv] = TermRows(terms, padded);
   double d1[4] = {0, 0, 0, 0}, d2[4] = {0, 0, 0, 0}, sum[4] = {0, 0, 0, 0};
   int i = 0;
 #if CV_SIMD128_64F

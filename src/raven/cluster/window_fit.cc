@@ -224,34 +224,53 @@ RAVEN_TARGET_AVX2 void UnlikeRowMaskAvx2(const uint8_t* row, int width, const ui
 // Bit x of `out` (MaskWords(width) words, overwritten; bits past `width`
 // clear): pixel x of `row` is within tol2 of ref. `end`: how far past the
 // row the image may be read (whole 16-pixel steps, their extra bits cut).
-void NearRowMask(const uint8_t* row, int width, const uint8_t* end, const Bgr& ref, int tol2,
-                 uint64_t* out) {
+// One mask row (both tests): the AVX2 kernel when the CPU has it and the
+// threshold is below the 16-bit saturation, else the scalar test per pixel.
+template <typename Avx2Kernel, typename PixelTest>
+void RowMask(const uint8_t* row, int width, int threshold2, uint64_t* out, Avx2Kernel&& avx2, PixelTest&& test) {
   std::fill(out, out + MaskWords(width), uint64_t{0});
 #ifdef RAVEN_HAVE_AVX2_TARGET
-  if (tol2 < 65535 && CpuHasAvx2Fma()) {
-    NearRowMaskAvx2(row, width, end, ref, tol2, out);
+  if (threshold2 < 65535 && CpuHasAvx2Fma()) {
+    avx2();
     if (width & 63) out[width >> 6] &= (uint64_t{1} << (width & 63)) - 1;
     return;
   }
+#else
+  (void)threshold2;
+  (void)avx2;
 #endif
   for (int x = 0; x < width; ++x)
-    if (NearPixel(row + 3 * x, ref, tol2)) out[x >> 6] |= uint64_t{1} << (x & 63);
+    if (test(row + 3 * x)) out[x >> 6] |= uint64_t{1} << (x & 63);
+}
+
+void NearRowMask(const uint8_t* row, int width, const uint8_t* end, const Bgr& ref, int tol2,
+                 uint64_t* out) {
+  RowMask(
+      row, width, tol2, out,
+      [&] {
+#ifdef RAVEN_HAVE_AVX2_TARGET
+        NearRowMaskAvx2(row, width, end, ref, tol2, out);
+#else
+        (void)end;
+#endif
+      },
+      [&](const uint8_t* p) { return NearPixel(p, ref, tol2); });
 }
 
 // The same for the hybrid fill's second test: farther than foreground2
 // from every one of `colours`.
 void UnlikeRowMask(const uint8_t* row, int width, const uint8_t* end, const std::array<Bgr, 8>& colours,
                    int foreground2, uint64_t* out) {
-  std::fill(out, out + MaskWords(width), uint64_t{0});
+  RowMask(
+      row, width, foreground2, out,
+      [&] {
 #ifdef RAVEN_HAVE_AVX2_TARGET
-  if (foreground2 < 65535 && CpuHasAvx2Fma()) {
-    UnlikeRowMaskAvx2(row, width, end, colours, foreground2, out);
-    if (width & 63) out[width >> 6] &= (uint64_t{1} << (width & 63)) - 1;
-    return;
-  }
+        UnlikeRowMaskAvx2(row, width, end, colours, foreground2, out);
+#else
+        (void)end;
 #endif
-  for (int x = 0; x < width; ++x)
-    if (UnlikePixel(row + 3 * x, colours, foreground2)) out[x >> 6] |= uint64_t{1} << (x & 63);
+      },
+      [&](const uint8_t* p) { return UnlikePixel(p, colours, foreground2); });
 }
 
 // Bits a..b of a row, one word at a time: fn(word, bits).
