@@ -12,6 +12,7 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
+#include "raven/core/bgr_planes_avx2.h"
 #include "raven/core/cpu_features.h"
 
 namespace raven {
@@ -136,39 +137,12 @@ inline bool UnlikePixel(const uint8_t* p, const std::array<Bgr, 8>& colours, int
 }
 
 #ifdef RAVEN_HAVE_AVX2_TARGET
-// The byte of a 48-byte block of 16 BGR pixels that lane k of channel c's
-// plane takes from the block's 16-byte part `part` (-1: none, a zero byte).
-constexpr std::array<int8_t, 16> PlaneShuffle(int c, int part) {
-  std::array<int8_t, 16> m{};
-  for (int k = 0; k < 16; ++k) {
-    const int at = 3 * k + c - 16 * part;
-    m[k] = at >= 0 && at < 16 ? static_cast<int8_t>(at) : int8_t{-1};
-  }
-  return m;
-}
-alignas(16) constexpr std::array<std::array<std::array<int8_t, 16>, 3>, 3> kPlaneShuffles = {{
-    {PlaneShuffle(0, 0), PlaneShuffle(0, 1), PlaneShuffle(0, 2)},
-    {PlaneShuffle(1, 0), PlaneShuffle(1, 1), PlaneShuffle(1, 2)},
-    {PlaneShuffle(2, 0), PlaneShuffle(2, 1), PlaneShuffle(2, 2)},
-}};
-
-// Channel c of 16 BGR pixels (the block's three 16-byte parts) in 16-bit lanes.
-RAVEN_TARGET_AVX2 inline __m256i Plane16(__m128i a0, __m128i a1, __m128i a2, int c) {
-  const auto m = [&](int part) {
-    return _mm_load_si128(reinterpret_cast<const __m128i*>(kPlaneShuffles[c][part].data()));
-  };
-  return _mm256_cvtepu8_epi16(
-      _mm_or_si128(_mm_or_si128(_mm_shuffle_epi8(a0, m(0)), _mm_shuffle_epi8(a1, m(1))), _mm_shuffle_epi8(a2, m(2))));
-}
-
 // 16 BGR pixels (48 bytes at p) as three planes of 16-bit lanes.
 RAVEN_TARGET_AVX2 inline void LoadBgr16(const uint8_t* p, __m256i& b, __m256i& g, __m256i& r) {
-  const __m128i a0 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p));
-  const __m128i a1 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 16));
-  const __m128i a2 = _mm_loadu_si128(reinterpret_cast<const __m128i*>(p + 32));
-  b = Plane16(a0, a1, a2, 0);
-  g = Plane16(a0, a1, a2, 1);
-  r = Plane16(a0, a1, a2, 2);
+  const BgrBlock16 block = LoadBgrBlock16(p);
+  b = _mm256_cvtepu8_epi16(BgrPlane8(block, 0));
+  g = _mm256_cvtepu8_epi16(BgrPlane8(block, 1));
+  r = _mm256_cvtepu8_epi16(BgrPlane8(block, 2));
 }
 
 // Squared distances (eq. 3-1 before the root) of 16 pixels to one colour,

@@ -79,6 +79,13 @@ struct ColourClassifierLimits {
 
   // options must pass Check().
   static ColourClassifierLimits FromOptions(const ContrastOptions& options);
+
+  // The vector kernels hold d^2 saturated at 65535 in 16-bit lanes, which
+  // compares exactly against a limit below 65535 (a likeness threshold
+  // below 256 levels); larger limits take the scalar loop.
+  constexpr bool SaturatedLanesExact() const {
+    return gray_likeness_squared < 65535 && colour_likeness_squared < 65535;
+  }
 };
 
 // The digit of one neighbour relative to the centre. sum = b + g + r,

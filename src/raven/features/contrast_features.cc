@@ -24,6 +24,8 @@
 #include "raven/features/contrast_internal.h"
 #include "raven/features/horizontal_blur.h"
 #include "raven/features/row_kernels.h"
+#include "raven/core/bgr_planes_avx2.h"
+#include "raven/core/cpu_features.h"
 #include "raven/core/supplementary_gray.h"
 
 namespace raven {
@@ -255,15 +257,203 @@ inline DigitMasks ColourDigitMasks(const cv::v_uint16x8& distance, const cv::v_u
 }
 #endif
 
-// One interior row of the colour classifier, columns 1..cols-2.
-void ClassifyColourRow(const ColourRows& rows, int cols, int y, const ColourClassifierLimits& limits,
-                       uint8_t* classes, std::vector<cv::Point>& points) {
+#ifdef RAVEN_HAVE_AVX2_TARGET
+// ---- The colour classifier's AVX2 kernels ----
+// Each row is deinterleaved once, when its sum and dullness are formed, into
+// B, G and R planes that the three rows classified from it read by plain
+// loads (the 128-bit kernels above deinterleave the centre and each of its
+// four neighbours in every step: five times per row read). 16 pixels a
+// step in 16-bit lanes, the same integer operations as those kernels, so
+// the same classes bit for bit.
+
+// One row's planes (ColourRowAvx2 writes them; ClassifyColourRowAvx2 reads
+// three rows of them).
+struct ColourPlanes {
+  uint8_t *b, *g, *r;
+};
+
+// floor(sqrt(4 D)), D = 3 Q - S^2 (PixelDullness before its rounding), of
+// the 8 pixels in the low bytes of b8, g8, r8, in 32-bit lanes: 4 D in
+// [0, 520200] is exact in 32 bits and in float, and the root is
+// IntegerSqrt's truncated float root (the same IEEE operations).
+RAVEN_TARGET_AVX2 inline __m256i FourSpreadRoot8(__m128i b8, __m128i g8, __m128i r8) {
+  const __m256i b = _mm256_cvtepu8_epi32(b8), g = _mm256_cvtepu8_epi32(g8), r = _mm256_cvtepu8_epi32(r8);
+  const __m256i s = _mm256_add_epi32(_mm256_add_epi32(b, g), r);
+  const __m256i q =
+      _mm256_add_epi32(_mm256_add_epi32(_mm256_mullo_epi32(b, b), _mm256_mullo_epi32(g, g)), _mm256_mullo_epi32(r, r));
+  const __m256i four_d =
+      _mm256_slli_epi32(_mm256_sub_epi32(_mm256_add_epi32(_mm256_add_epi32(q, q), q), _mm256_mullo_epi32(s, s)), 2);
+  return _mm256_cvttps_epi32(_mm256_sqrt_ps(_mm256_cvtepi32_ps(four_d)));
+}
+
+// B + G + R, PixelDullness and the planes of one row.
+RAVEN_TARGET_AVX2 void ColourRowAvx2(const uint8_t* bgr, int cols, uint16_t* sum, uint8_t* dullness,
+                                     const ColourPlanes& planes) {
+  const __m256i three = _mm256_set1_epi16(3), sixth = _mm256_set1_epi16(kSixthMultiplier);
+  int x = 0;
+  for (; x + 16 <= cols; x += 16) {
+    const BgrBlock16 block = LoadBgrBlock16(bgr + 3 * x);
+    const __m128i b8 = BgrPlane8(block, 0), g8 = BgrPlane8(block, 1), r8 = BgrPlane8(block, 2);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(planes.b + x), b8);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(planes.g + x), g8);
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(planes.r + x), r8);
+    const __m256i s16 = _mm256_add_epi16(_mm256_add_epi16(_mm256_cvtepu8_epi16(b8), _mm256_cvtepu8_epi16(g8)),
+                                         _mm256_cvtepu8_epi16(r8));  // <= 765
+    _mm256_storeu_si256(reinterpret_cast<__m256i*>(sum + x), s16);
+    // The packs interleave the two halves' 128-bit lanes: put them back in order.
+    const __m256i roots = _mm256_permute4x64_epi64(
+        _mm256_packus_epi32(FourSpreadRoot8(b8, g8, r8), FourSpreadRoot8(_mm_srli_si128(b8, 8), _mm_srli_si128(g8, 8),
+                                                                          _mm_srli_si128(r8, 8))),
+        0xD8);
+    const __m256i dull16 = _mm256_mulhi_epu16(_mm256_add_epi16(roots, three), sixth);  // <= 120
+    _mm_storeu_si128(reinterpret_cast<__m128i*>(dullness + x),
+                     _mm_packus_epi16(_mm256_castsi256_si128(dull16), _mm256_extracti128_si256(dull16, 1)));
+  }
+  for (; x < cols; ++x) {
+    const int b = bgr[3 * x], g = bgr[3 * x + 1], r = bgr[3 * x + 2];
+    planes.b[x] = static_cast<uint8_t>(b);
+    planes.g[x] = static_cast<uint8_t>(g);
+    planes.r[x] = static_cast<uint8_t>(r);
+    sum[x] = static_cast<uint16_t>(b + g + r);
+    dullness[x] = static_cast<uint8_t>(PixelDullness(b, g, r));
+  }
+}
+
+// 16 bytes at p in 16-bit lanes.
+RAVEN_TARGET_AVX2 inline __m256i Load16Lanes(const uint8_t* p) {
+  return _mm256_cvtepu8_epi16(_mm_loadu_si128(reinterpret_cast<const __m128i*>(p)));
+}
+
+// The planes of 16 pixels in 16-bit lanes.
+struct Planes16 {
+  __m256i b, g, r;
+};
+RAVEN_TARGET_AVX2 inline Planes16 LoadPlanes16(const ColourPlanes& p, int x) {
+  return {Load16Lanes(p.b + x), Load16Lanes(p.g + x), Load16Lanes(p.r + x)};
+}
+
+// Squared eq. 3-1 distances of 16 pixel pairs, saturated at 65535: each
+// channel's difference squared exactly in 16 bits (<= 65025), summed with
+// saturating adds (DistancesSaturated's lanes).
+RAVEN_TARGET_AVX2 inline __m256i SquaredDifference16(__m256i a, __m256i b) {
+  const __m256i d = _mm256_sub_epi16(a, b);
+  return _mm256_mullo_epi16(d, d);
+}
+RAVEN_TARGET_AVX2 inline __m256i DistancesSaturatedAvx2(const Planes16& a, const Planes16& n) {
+  return _mm256_adds_epu16(_mm256_adds_epu16(SquaredDifference16(a.b, n.b), SquaredDifference16(a.g, n.g)),
+                           SquaredDifference16(a.r, n.r));
+}
+
+// ColourDigitMasks in 16 lanes: lighter (digit 2) and darker (digit 0).
+struct DigitMasks16 {
+  __m256i lighter, darker;
+};
+RAVEN_TARGET_AVX2 inline DigitMasks16 ColourDigitMasksAvx2(__m256i distance, __m256i likeness, __m256i centre_sum,
+                                                          __m256i centre_dull, __m256i neighbour_sum,
+                                                          __m256i neighbour_dull, __m256i margin) {
+  const __m256i ones = _mm256_set1_epi16(-1);
+  const __m256i alike = _mm256_cmpeq_epi16(_mm256_subs_epu16(distance, likeness), _mm256_setzero_si256());
+  const __m256i duller = _mm256_cmpgt_epi16(centre_dull, _mm256_add_epi16(neighbour_dull, margin));
+  const __m256i more_colourful = _mm256_cmpgt_epi16(neighbour_dull, _mm256_add_epi16(centre_dull, margin));
+  const __m256i darker_intensity = _mm256_cmpgt_epi16(centre_sum, neighbour_sum);
+  const __m256i lighter =
+      _mm256_andnot_si256(duller, _mm256_or_si256(more_colourful, _mm256_xor_si256(darker_intensity, ones)));
+  return {_mm256_andnot_si256(alike, lighter), _mm256_xor_si256(_mm256_or_si256(alike, lighter), ones)};
+}
+
+// The three rows' planes, sums and dullness.
+struct ColourPlaneRows {
+  ColourPlanes up, mid, down;
+  const uint16_t *sum_up, *sum, *sum_down;
+  const uint8_t *dull_up, *dull, *dull_down;
+};
+
+// The classifier's constants in 16-bit lanes.
+struct ColourLimits16 {
+  __m256i gray_dullness, gray_like, colour_like, margin;
+};
+
+// The digit masks of one neighbour (planes n, sums and dullness at n_sum,
+// n_dull) of 16 centre pixels.
+RAVEN_TARGET_AVX2 inline DigitMasks16 NeighbourDigitsAvx2(const Planes16& centre, __m256i like, __m256i centre_sum,
+                                                         __m256i centre_dull, const Planes16& n,
+                                                         const uint16_t* n_sum, const uint8_t* n_dull,
+                                                         __m256i margin) {
+  return ColourDigitMasksAvx2(DistancesSaturatedAvx2(centre, n), like, centre_sum, centre_dull,
+                              _mm256_loadu_si256(reinterpret_cast<const __m256i*>(n_sum)), Load16Lanes(n_dull),
+                              margin);
+}
+
+// The digit weights of four neighbours' masks: 27 m27 + 9 m9 + 3 m3 + m1.
+RAVEN_TARGET_AVX2 inline __m256i DigitWeights(__m256i m27, __m256i m9, __m256i m3, __m256i m1) {
+  return _mm256_add_epi16(
+      _mm256_add_epi16(_mm256_and_si256(m27, _mm256_set1_epi16(27)), _mm256_and_si256(m9, _mm256_set1_epi16(9))),
+      _mm256_add_epi16(_mm256_and_si256(m3, _mm256_set1_epi16(3)), _mm256_and_si256(m1, _mm256_set1_epi16(1))));
+}
+
+// One step: the classes of the 16 pixels at x0 of row y and, of those at
+// lanes first_new and on, the points (the last, overlapping step of a row
+// has lanes the previous step did).
+RAVEN_TARGET_AVX2 inline void ClassifyColourStepAvx2(const ColourPlaneRows& rows, const ColourLimits16& limits,
+                                                     int x0, int first_new, int y, uint8_t* classes,
+                                                     std::vector<cv::Point>& points) {
+  const Planes16 centre = LoadPlanes16(rows.mid, x0);
+  const __m256i sum_c = _mm256_loadu_si256(reinterpret_cast<const __m256i*>(rows.sum + x0));
+  const __m256i dull_c = Load16Lanes(rows.dull + x0);
+  // A.4: the likeness threshold the centre's grayness selects.
+  const __m256i like =
+      _mm256_blendv_epi8(limits.gray_like, limits.colour_like, _mm256_cmpgt_epi16(dull_c, limits.gray_dullness));
+  const DigitMasks16 t = NeighbourDigitsAvx2(centre, like, sum_c, dull_c, LoadPlanes16(rows.up, x0),
+                                             rows.sum_up + x0, rows.dull_up + x0, limits.margin);
+  const DigitMasks16 b = NeighbourDigitsAvx2(centre, like, sum_c, dull_c, LoadPlanes16(rows.down, x0),
+                                             rows.sum_down + x0, rows.dull_down + x0, limits.margin);
+  const DigitMasks16 l = NeighbourDigitsAvx2(centre, like, sum_c, dull_c, LoadPlanes16(rows.mid, x0 - 1),
+                                             rows.sum + x0 - 1, rows.dull + x0 - 1, limits.margin);
+  const DigitMasks16 r = NeighbourDigitsAvx2(centre, like, sum_c, dull_c, LoadPlanes16(rows.mid, x0 + 1),
+                                             rows.sum + x0 + 1, rows.dull + x0 + 1, limits.margin);
+  // As in the 128-bit kernel: 40 + lighter weights - darker weights.
+  const __m256i contrast_class =
+      _mm256_sub_epi16(_mm256_add_epi16(_mm256_set1_epi16(kHomogeneousClass),
+                                        DigitWeights(t.lighter, b.lighter, l.lighter, r.lighter)),
+                       DigitWeights(t.darker, b.darker, l.darker, r.darker));
+  const __m256i keep = _mm256_or_si256(_mm256_or_si256(l.lighter, l.darker), _mm256_or_si256(r.lighter, r.darker));
+  // Not kept: all ones, which the signed pack turns into kNoFeature (0xFF).
+  const __m256i out = _mm256_or_si256(contrast_class, _mm256_xor_si256(keep, _mm256_set1_epi16(-1)));
+  _mm_storeu_si128(reinterpret_cast<__m128i*>(classes + x0),
+                   _mm_packs_epi16(_mm256_castsi256_si128(out), _mm256_extracti128_si256(out, 1)));
+  const unsigned kept = static_cast<unsigned>(
+      _mm_movemask_epi8(_mm_packs_epi16(_mm256_castsi256_si128(keep), _mm256_extracti128_si256(keep, 1))));
+  AppendPoints(kept >> first_new << first_new, x0, y, points);
+}
+
+// ClassifyColourRow's vector part for one row; returns the first column
+// left to the scalar loop. Limits below the 16-bit saturation only.
+RAVEN_TARGET_AVX2 int ClassifyColourRowAvx2(const ColourPlaneRows& rows, int cols, int y,
+                                            const ColourClassifierLimits& limits, uint8_t* classes,
+                                            std::vector<cv::Point>& points) {
+  const ColourLimits16 limits16{_mm256_set1_epi16(static_cast<int16_t>(limits.gray_dullness)),
+                                _mm256_set1_epi16(static_cast<int16_t>(limits.gray_likeness_squared)),
+                                _mm256_set1_epi16(static_cast<int16_t>(limits.colour_likeness_squared)),
+                                _mm256_set1_epi16(static_cast<int16_t>(limits.dullness_margin))};
   int x = 1;
+  for (; x + 16 + 1 <= cols; x += 16) ClassifyColourStepAvx2(rows, limits16, x, 0, y, classes, points);
+  // The remaining columns: one overlapping step ending at cols - 2.
+  if (x > 1 && x + 1 < cols) {
+    const int last = cols - 17;
+    ClassifyColourStepAvx2(rows, limits16, last, x - last, y, classes, points);
+    x = cols - 1;
+  }
+  return x;
+}
+#endif
+
+// One interior row of the colour classifier, columns 1..cols-2.
+// first_x: where to start (past the columns the AVX2 kernel did).
+void ClassifyColourRow(const ColourRows& rows, int cols, int y, const ColourClassifierLimits& limits,
+                       uint8_t* classes, std::vector<cv::Point>& points, int first_x = 1) {
+  int x = first_x;
 #if CV_SIMD128
-  // The 16-bit lanes hold d^2 saturated at 65535, which compares exactly
-  // against a limit below 65535 (a likeness threshold below 256 levels);
-  // larger thresholds take the scalar loop.
-  if (limits.gray_likeness_squared < 65535 && limits.colour_likeness_squared < 65535) {
+  if (x == 1 && limits.SaturatedLanesExact()) {
     const cv::v_int16x8 gray_dullness = cv::v_setall_s16(static_cast<int16_t>(limits.gray_dullness));
     const cv::v_uint16x8 gray_like = cv::v_setall_u16(static_cast<uint16_t>(limits.gray_likeness_squared));
     const cv::v_uint16x8 colour_like = cv::v_setall_u16(static_cast<uint16_t>(limits.colour_likeness_squared));
@@ -351,6 +541,32 @@ void ExtractColour(const cv::Mat& bgr, const ContrastOptions& options, FeatureSe
   uint8_t* const dulls = workspace.dullness_ring.data();
   const auto sum_row = [&](int y) { return sums + static_cast<size_t>(y % 3) * stride; };
   const auto dull_row = [&](int y) { return dulls + static_cast<size_t>(y % 3) * stride; };
+#ifdef RAVEN_HAVE_AVX2_TARGET
+  if (options.use_avx2 && limits.SaturatedLanesExact() && CpuHasAvx2Fma()) {
+    workspace.plane_ring.resize(9 * stride);
+    const auto planes = [&](int y) {
+      uint8_t* p = workspace.plane_ring.data() + static_cast<size_t>(y % 3) * 3 * stride;
+      return ColourPlanes{p, p + stride, p + 2 * stride};
+    };
+    ColourRowAvx2(bgr.ptr<uint8_t>(0), cols, sum_row(0), dull_row(0), planes(0));
+    ColourRowAvx2(bgr.ptr<uint8_t>(1), cols, sum_row(1), dull_row(1), planes(1));
+    for (int y = 1; y + 1 < bgr.rows; ++y) {
+      ColourRowAvx2(bgr.ptr<uint8_t>(y + 1), cols, sum_row(y + 1), dull_row(y + 1), planes(y + 1));
+      const ColourPlaneRows plane_rows{planes(y - 1), planes(y),  planes(y + 1), sum_row(y - 1), sum_row(y),
+                                       sum_row(y + 1), dull_row(y - 1), dull_row(y), dull_row(y + 1)};
+      uint8_t* classes = out.classes.ptr<uint8_t>(y);
+      const int x = ClassifyColourRowAvx2(plane_rows, cols, y, limits, classes, out.points);
+      // Rows too short for a step: the scalar loop.
+      if (x + 1 < cols) {
+        const ColourRows rows{bgr.ptr<uint8_t>(y - 1), bgr.ptr<uint8_t>(y), bgr.ptr<uint8_t>(y + 1),
+                              sum_row(y - 1),          sum_row(y),          sum_row(y + 1),
+                              dull_row(y - 1),         dull_row(y),         dull_row(y + 1)};
+        ClassifyColourRow(rows, cols, y, limits, classes, out.points, x);
+      }
+    }
+    return;
+  }
+#endif
   ColourRow(bgr.ptr<uint8_t>(0), cols, sum_row(0), dull_row(0));
   ColourRow(bgr.ptr<uint8_t>(1), cols, sum_row(1), dull_row(1));
   for (int y = 1; y + 1 < bgr.rows; ++y) {

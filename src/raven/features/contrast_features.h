@@ -66,6 +66,8 @@ struct ContrastWorkspace {
   // Colour scheme: B + G + R and dullness of three rows.
   std::vector<uint16_t> sum_ring;
   std::vector<uint8_t> dullness_ring;
+  // ... and, for the AVX2 kernels, the B, G and R planes of the three rows.
+  std::vector<uint8_t> plane_ring;
 };
 
 // Extracts the contrast features of a colour image by options.scheme.

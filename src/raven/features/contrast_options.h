@@ -119,6 +119,14 @@ struct ContrastOptions {
   // (one pass over the points). Off by default: the pipeline does not need it.
   bool compute_class_histogram = false;
 
+  // --- Kernels ---
+  // The colour classifier's AVX2 kernels when the CPU has them: each row
+  // is deinterleaved once into planes that its three classified rows read,
+  // 16 pixels a step in 16-bit lanes (false: the portable 128-bit kernels,
+  // which deinterleave every neighbour they read). Both give the
+  // reference's features bit for bit.
+  bool use_avx2 = true;
+
   // Empty when valid, else a message naming the bad field and its value.
   std::string Check() const;
 };

@@ -9,6 +9,7 @@
 
 #include <opencv2/core/hal/intrin.hpp>
 
+#include "raven/core/bgr_planes_avx2.h"
 #include "raven/core/cpu_features.h"
 
 #ifdef RAVEN_HAVE_AVX2_TARGET
@@ -219,26 +220,14 @@ void ExtractGreen(const cv::Mat& bgr, cv::Mat& green) {
 }
 
 #ifdef RAVEN_HAVE_AVX2_TARGET
-// The same by byte shuffles (the baseline build's deinterleave has none):
-// 16 pixels' green bytes are bytes 1, 4, .., 46 of their 48, gathered from
-// the three 16-byte loads into 5 + 6 + 5 output bytes.
+// The same by byte shuffles (the baseline build's deinterleave has none).
 RAVEN_TARGET_AVX2 void ExtractGreenAvx2(const cv::Mat& bgr, cv::Mat& green) {
-  const __m128i m0 = _mm_setr_epi8(1, 4, 7, 10, 13, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1);
-  const __m128i m1 = _mm_setr_epi8(-1, -1, -1, -1, -1, 0, 3, 6, 9, 12, 15, -1, -1, -1, -1, -1);
-  const __m128i m2 = _mm_setr_epi8(-1, -1, -1, -1, -1, -1, -1, -1, -1, -1, -1, 2, 5, 8, 11, 14);
   for (int y = 0; y < bgr.rows; ++y) {
     const uint8_t* p = bgr.ptr<uint8_t>(y);
     uint8_t* g = green.ptr<uint8_t>(y);
     int x = 0;
-    for (; x + 16 <= bgr.cols; x += 16) {
-      const uint8_t* q = p + 3 * x;
-      const __m128i a = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q));
-      const __m128i b = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q + 16));
-      const __m128i c = _mm_loadu_si128(reinterpret_cast<const __m128i*>(q + 32));
-      const __m128i out = _mm_or_si128(_mm_or_si128(_mm_shuffle_epi8(a, m0), _mm_shuffle_epi8(b, m1)),
-                                       _mm_shuffle_epi8(c, m2));
-      _mm_storeu_si128(reinterpret_cast<__m128i*>(g + x), out);
-    }
+    for (; x + 16 <= bgr.cols; x += 16)
+      _mm_storeu_si128(reinterpret_cast<__m128i*>(g + x), BgrPlane8(LoadBgrBlock16(p + 3 * x), 1));
     for (; x < bgr.cols; ++x) g[x] = p[3 * x + 1];
   }
 }

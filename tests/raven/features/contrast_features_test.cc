@@ -348,14 +348,20 @@ TEST_P(ContrastExactnessTest, FastEqualsReference) {
   const cv::Mat image = test::MakeImage(c.kind, c.size, 1000u + static_cast<uint64_t>(c.size.area()));
   ContrastOptions options = WithScheme(c.scheme);
   options.compute_class_histogram = true;
-  FeatureSet fast, reference;
-  ContrastWorkspace ws;
-  const ContrastResult fast_result = ExtractContrastFeatures(image, options, fast, ws);
+  FeatureSet reference;
   const ContrastResult reference_result = ExtractContrastFeaturesReference(image, options, reference);
-  EXPECT_TRUE(SameFeatures(fast, reference));
-  EXPECT_TRUE(IsConsistent(fast, fast_result, true));
-  EXPECT_EQ(fast_result.class_histogram, reference_result.class_histogram);
-  EXPECT_EQ(fast_result.classified_pixels, reference_result.classified_pixels);
+  // Both kernels: the AVX2 ones (where the CPU has them) and the portable ones.
+  for (const bool avx2 : {true, false}) {
+    SCOPED_TRACE(avx2 ? "AVX2 kernels" : "portable kernels");
+    options.use_avx2 = avx2;
+    FeatureSet fast;
+    ContrastWorkspace ws;
+    const ContrastResult fast_result = ExtractContrastFeatures(image, options, fast, ws);
+    EXPECT_TRUE(SameFeatures(fast, reference));
+    EXPECT_TRUE(IsConsistent(fast, fast_result, true));
+    EXPECT_EQ(fast_result.class_histogram, reference_result.class_histogram);
+    EXPECT_EQ(fast_result.classified_pixels, reference_result.classified_pixels);
+  }
 }
 
 INSTANTIATE_TEST_SUITE_P(Cases, ContrastExactnessTest, ::testing::ValuesIn(ExactnessCases()), CaseName);
@@ -406,11 +412,16 @@ class ContrastOptionsExactnessTest : public ::testing::TestWithParam<OptionsCase
 TEST_P(ContrastOptionsExactnessTest, FastEqualsReference) {
   for (ImageKind kind : {ImageKind::kRandom, ImageKind::kSmooth, ImageKind::kRealistic}) {
     const cv::Mat image = test::MakeImage(kind, {161, 121}, 77);
-    FeatureSet fast, reference;
-    ContrastWorkspace ws;
-    ExtractContrastFeatures(image, GetParam().options, fast, ws);
+    FeatureSet reference;
     ExtractContrastFeaturesReference(image, GetParam().options, reference);
-    EXPECT_TRUE(SameFeatures(fast, reference)) << test::ImageKindName(kind);
+    for (const bool avx2 : {true, false}) {
+      ContrastOptions options = GetParam().options;
+      options.use_avx2 = avx2;
+      FeatureSet fast;
+      ContrastWorkspace ws;
+      ExtractContrastFeatures(image, options, fast, ws);
+      EXPECT_TRUE(SameFeatures(fast, reference)) << test::ImageKindName(kind) << (avx2 ? " AVX2" : " portable");
+    }
   }
 }
 
