@@ -715,38 +715,58 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
       hi = std::min(hi, c.last_disparity + 2);
     }
     if (lo > hi) continue;
-    const int n = hi - lo + 1;
     int best_d = 0, best_row = predicted_row;
     double best_frac = 0;
     unsigned best_sad = std::numeric_limits<unsigned>::max(), second = best_sad;
     const uint8_t* const tmpl = ws.right_green.ptr<uint8_t>(by - r) + bx - r;
     if (sad_kernel.splat) SplatTemplate(tmpl, ws.right_green.step[0], side, ws.splat.data());
-    for (int row0 = predicted_row - rows_around; row0 <= predicted_row + rows_around; ++row0) {
-      if (row0 - r < 0 || row0 + r > H - 1) continue;
-      // Lanes past hi read the padding: their sums are never looked at.
-      sad_kernel.fn(tmpl, ws.right_green.step[0], ws.splat.data(), L.ptr<uint8_t>(row0 - r) + bx - r + lo,
-                    L.step[0], side, n, ws.sad.data());
-      // The minimum (first on ties) and the best outside +-1 of it.
+    // One row's SAD over disparities [d_lo, d_hi]; the best so far replaced
+    // when the row's minimum (first on ties) is lower, with (find_second)
+    // the best outside +-1 of that minimum for the uniqueness test (a
+    // narrow search keeps the predicted row's).
+    const auto search_row = [&](int row0, int d_lo, int d_hi, bool find_second) {
+      if (row0 - r < 0 || row0 + r > H - 1 || d_lo > d_hi) return;
+      const int count = d_hi - d_lo + 1;
+      // Lanes past d_hi read the padding: their sums are never looked at.
+      sad_kernel.fn(tmpl, ws.right_green.step[0], ws.splat.data(), L.ptr<uint8_t>(row0 - r) + bx - r + d_lo,
+                    L.step[0], side, count, ws.sad.data());
       const uint16_t* sad = ws.sad.data();
-      const int row_best = MinimumIndex(sad, n);
+      const int row_best = MinimumIndex(sad, count);
       const unsigned row_min = sad[row_best];
-      unsigned row_second = std::numeric_limits<unsigned>::max();
-      if (row_best - 1 > 0 || row_best + 2 < n)
-        row_second = MinimumValue(sad, n, std::max(0, row_best - 1), row_best + 2);
-      if (row_min < best_sad) {
-        best_sad = row_min;
-        best_d = row_best + lo;
-        best_row = row0;
-        second = row_second;
-        // The parabola through the minimum and its neighbours starts
-        // Lucas-Kanade nearer (a fraction of a pixel saves an iteration).
-        best_frac = 0;
-        if (row_best > 0 && row_best + 1 < n) {
-          const double a = sad[row_best - 1], b = sad[row_best], c2 = sad[row_best + 1];
-          const double curvature = a - 2 * b + c2;
-          if (curvature > 0) best_frac = std::clamp(0.5 * (a - c2) / curvature, -0.5, 0.5);
-        }
+      if (row_min >= best_sad) return;
+      best_sad = row_min;
+      best_d = row_best + d_lo;
+      best_row = row0;
+      if (find_second) {
+        second = std::numeric_limits<unsigned>::max();
+        if (row_best - 1 > 0 || row_best + 2 < count)
+          second = MinimumValue(sad, count, std::max(0, row_best - 1), row_best + 2);
       }
+      // The parabola through the minimum and its neighbours starts
+      // Lucas-Kanade nearer (a fraction of a pixel saves an iteration).
+      best_frac = 0;
+      if (row_best > 0 && row_best + 1 < count) {
+        const double a = sad[row_best - 1], b = sad[row_best], c2 = sad[row_best + 1];
+        const double curvature = a - 2 * b + c2;
+        if (curvature > 0) best_frac = std::clamp(0.5 * (a - c2) / curvature, -0.5, 0.5);
+      }
+    };
+    if (o.around_disparity_px >= 0 && rows_around > 0) {
+      // The predicted row over the whole range, then the rows around it
+      // only near the disparity it found: a corner's SAD has its valley at
+      // the right disparity a row off too (a shallower one), so the rows
+      // around need not repeat the whole search, and its uniqueness is
+      // judged on the predicted row.
+      search_row(predicted_row, lo, hi, true);
+      if (best_sad == std::numeric_limits<unsigned>::max()) continue;
+      const int centre_d = best_d;
+      for (int k = 1; k <= rows_around; ++k)
+        for (const int row0 : {predicted_row - k, predicted_row + k})
+          search_row(row0, std::max(lo, centre_d - o.around_disparity_px),
+                     std::min(hi, centre_d + o.around_disparity_px), false);
+    } else {
+      for (int row0 = predicted_row - rows_around; row0 <= predicted_row + rows_around; ++row0)
+        search_row(row0, lo, hi, true);
     }
     if (best_sad == std::numeric_limits<unsigned>::max()) continue;
     if (!narrow && second != std::numeric_limits<unsigned>::max() &&

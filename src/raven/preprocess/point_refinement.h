@@ -54,6 +54,16 @@ struct PointRefinementOptions {
   // the 124 sweep pairs (one round): 0 rows gives roll error rms 0.055 deg,
   // 1 gives 0.043, 2 the same at 5/3 of the search.
   int vertical_search_px = 1;
+  // The rows around the predicted one are searched only within +- this of
+  // the disparity the predicted row gave (its uniqueness judged there);
+  // < 0: over the whole range, as the predicted row. A corner's SAD has its
+  // valley at the right disparity a row off too, and a row off that finds
+  // its best elsewhere is matching something else. On the 126 sweep pairs
+  // (42 cases x 3 frames): roll error rms 0.0444 deg and 91 pairs within
+  // 0.05 over the whole range; 0.0458 and 88 at +-2, 0.0427 and 93 at +-4,
+  // 0.0425 and 96 at +-5 to +-8. 7: 15 disparities, one pass of the SAD
+  // kernels' 16 lanes.
+  int around_disparity_px = 7;
   int lk_iterations = 6;
   // Lucas-Kanade stops when a step is below this, pixels: a fiftieth of a
   // pixel is well under the points' scatter (0.15 px rms on the drives);

@@ -1,6 +1,7 @@
 #include "raven/preprocess/point_refinement.h"
 
 #include <cmath>
+#include <string>
 #include <tuple>
 
 #include <gtest/gtest.h>
@@ -63,19 +64,26 @@ TEST(PointRefinement, RecoversAnExactMisalignment) {
   for (const auto& [shift, roll] : {std::tuple{0.0, 0.0}, std::tuple{-6.3, 2.8}, std::tuple{4.1, -1.7},
                                     std::tuple{9.5, 0.4}, std::tuple{-9.5, -0.4}}) {
     const WarpedPair p = Warped(shift, roll);
-    PointRefinementOptions o;
-    PointRefinementWorkspace ws;
-    // Start a pixel and a few tenths of a degree out, as the bands do.
-    const double start_shift = shift + 0.8, start_roll = roll - 0.3;
-    PrepareRegistrationPoints(p.left, p.right, start_roll, o, ws);
-    const PointRefinementResult r = RefineRegistrationByPoints(start_shift, start_roll, o, ws);
-    ASSERT_TRUE(r.valid) << shift << " " << roll;
-    EXPECT_GE(r.inliers, 60) << shift << " " << roll;
-    // Without parallax the estimate is limited by the images' 8 bits and
-    // the bilinear reads: measured within 0.014 px and 0.008 deg.
-    EXPECT_NEAR(r.shift_px, shift, 0.03) << shift << " " << roll;
-    EXPECT_NEAR(r.roll_deg, roll, 0.015) << shift << " " << roll;
-    EXPECT_LT(r.residual_px, 0.1) << shift << " " << roll;
+    // The rows around the predicted one searched near its disparity (the
+    // default) and over the whole range: a start a pixel out puts the
+    // match on a row around the predicted one.
+    for (const int around : {7, -1}) {
+      SCOPED_TRACE("around_disparity_px " + std::to_string(around));
+      PointRefinementOptions o;
+      o.around_disparity_px = around;
+      PointRefinementWorkspace ws;
+      // Start a pixel and a few tenths of a degree out, as the bands do.
+      const double start_shift = shift + 0.8, start_roll = roll - 0.3;
+      PrepareRegistrationPoints(p.left, p.right, start_roll, o, ws);
+      const PointRefinementResult r = RefineRegistrationByPoints(start_shift, start_roll, o, ws);
+      ASSERT_TRUE(r.valid) << shift << " " << roll;
+      EXPECT_GE(r.inliers, 60) << shift << " " << roll;
+      // Without parallax the estimate is limited by the images' 8 bits and
+      // the bilinear reads: measured within 0.014 px and 0.008 deg.
+      EXPECT_NEAR(r.shift_px, shift, 0.03) << shift << " " << roll;
+      EXPECT_NEAR(r.roll_deg, roll, 0.015) << shift << " " << roll;
+      EXPECT_LT(r.residual_px, 0.1) << shift << " " << roll;
+    }
   }
 }
 
