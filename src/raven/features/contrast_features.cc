@@ -7,7 +7,8 @@
 // class map written once, with no full-size intermediate plane written and
 // read back (at 1280x720 a plane is 0.9 MB, beyond the L2 of small cores).
 // Kernels: row pointers, digits as branch-free comparison masks, 16 pixels
-// per step with OpenCV's universal intrinsics; the last columns of a row
+// per step with OpenCV's universal intrinsics (the colour classifier also
+// in AVX2, on planes deinterleaved once per row); the last columns of a row
 // take one more step overlapping the previous one, and only rows too short
 // for a step use the scalar loop (which follows the reference's rules).
 #include "raven/features/contrast_features.h"

@@ -348,8 +348,10 @@ TEST(Registration, RollErrorOverTheSweep) {
   std::printf("sweep of %d pairs, %d confident: roll rms %.3f deg (thesis %.3f), shift rms %.3f px "
               "(thesis %.3f), roll within 0.05 deg: %d\n", total, n, rr, tr, rs, ts, within);
   EXPECT_GE(n, total * 9 / 10);
-  // Measured: roll rms 0.044 deg against the thesis's 0.51, shift rms
-  // 0.035 px against 0.27; 31 of 41 confident pairs within 0.05 deg.
+  // Measured: roll rms 0.042 deg against the thesis's 0.51, shift rms
+  // 0.033 px against 0.27; 33 of 41 confident pairs within 0.05 deg (0.044
+  // and 31 with the rows around the predicted one searched over the whole
+  // disparity range, around_disparity_px < 0).
   EXPECT_LT(rr, 0.05);
   EXPECT_LT(rs, 0.1);
   EXPECT_GE(within, n * 2 / 3);
