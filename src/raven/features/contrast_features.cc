@@ -448,8 +448,9 @@ RAVEN_TARGET_AVX2 int ClassifyColourRowAvx2(const ColourPlaneRows& rows, int col
 }
 #endif
 
-// One interior row of the colour classifier, columns 1..cols-2.
-// first_x: where to start (past the columns the AVX2 kernel did).
+// One interior row of the colour classifier, columns first_x..cols-2 (the
+// 128-bit kernel only from column 1; a later first_x: the columns the AVX2
+// kernel left).
 void ClassifyColourRow(const ColourRows& rows, int cols, int y, const ColourClassifierLimits& limits,
                        uint8_t* classes, std::vector<cv::Point>& points, int first_x = 1) {
   int x = first_x;
@@ -542,6 +543,12 @@ void ExtractColour(const cv::Mat& bgr, const ContrastOptions& options, FeatureSe
   uint8_t* const dulls = workspace.dullness_ring.data();
   const auto sum_row = [&](int y) { return sums + static_cast<size_t>(y % 3) * stride; };
   const auto dull_row = [&](int y) { return dulls + static_cast<size_t>(y % 3) * stride; };
+  // Rows y - 1, y, y + 1 of the image and of its sums and dullness.
+  const auto colour_rows = [&](int y) {
+    return ColourRows{bgr.ptr<uint8_t>(y - 1), bgr.ptr<uint8_t>(y), bgr.ptr<uint8_t>(y + 1),
+                      sum_row(y - 1),          sum_row(y),          sum_row(y + 1),
+                      dull_row(y - 1),         dull_row(y),         dull_row(y + 1)};
+  };
 #ifdef RAVEN_HAVE_AVX2_TARGET
   if (options.use_avx2 && limits.SaturatedLanesExact() && CpuHasAvx2Fma()) {
     workspace.plane_ring.resize(9 * stride);
@@ -553,17 +560,13 @@ void ExtractColour(const cv::Mat& bgr, const ContrastOptions& options, FeatureSe
     ColourRowAvx2(bgr.ptr<uint8_t>(1), cols, sum_row(1), dull_row(1), planes(1));
     for (int y = 1; y + 1 < bgr.rows; ++y) {
       ColourRowAvx2(bgr.ptr<uint8_t>(y + 1), cols, sum_row(y + 1), dull_row(y + 1), planes(y + 1));
-      const ColourPlaneRows plane_rows{planes(y - 1), planes(y),  planes(y + 1), sum_row(y - 1), sum_row(y),
-                                       sum_row(y + 1), dull_row(y - 1), dull_row(y), dull_row(y + 1)};
+      const ColourPlaneRows plane_rows{planes(y - 1),  planes(y),       planes(y + 1),
+                                       sum_row(y - 1), sum_row(y),      sum_row(y + 1),
+                                       dull_row(y - 1), dull_row(y),    dull_row(y + 1)};
       uint8_t* classes = out.classes.ptr<uint8_t>(y);
       const int x = ClassifyColourRowAvx2(plane_rows, cols, y, limits, classes, out.points);
       // Rows too short for a step: the scalar loop.
-      if (x + 1 < cols) {
-        const ColourRows rows{bgr.ptr<uint8_t>(y - 1), bgr.ptr<uint8_t>(y), bgr.ptr<uint8_t>(y + 1),
-                              sum_row(y - 1),          sum_row(y),          sum_row(y + 1),
-                              dull_row(y - 1),         dull_row(y),         dull_row(y + 1)};
-        ClassifyColourRow(rows, cols, y, limits, classes, out.points, x);
-      }
+      if (x + 1 < cols) ClassifyColourRow(colour_rows(y), cols, y, limits, classes, out.points, x);
     }
     return;
   }
@@ -572,10 +575,7 @@ void ExtractColour(const cv::Mat& bgr, const ContrastOptions& options, FeatureSe
   ColourRow(bgr.ptr<uint8_t>(1), cols, sum_row(1), dull_row(1));
   for (int y = 1; y + 1 < bgr.rows; ++y) {
     ColourRow(bgr.ptr<uint8_t>(y + 1), cols, sum_row(y + 1), dull_row(y + 1));
-    const ColourRows rows{bgr.ptr<uint8_t>(y - 1), bgr.ptr<uint8_t>(y), bgr.ptr<uint8_t>(y + 1),
-                          sum_row(y - 1),          sum_row(y),          sum_row(y + 1),
-                          dull_row(y - 1),         dull_row(y),         dull_row(y + 1)};
-    ClassifyColourRow(rows, cols, y, limits, out.classes.ptr<uint8_t>(y), out.points);
+    ClassifyColourRow(colour_rows(y), cols, y, limits, out.classes.ptr<uint8_t>(y), out.points);
   }
 }
 

@@ -757,13 +757,19 @@ PointRefinementResult RefineRegistrationByPoints(double shift_px, double roll_de
       // the right disparity a row off too (a shallower one), so the rows
       // around need not repeat the whole search, and its uniqueness is
       // judged on the predicted row.
+      // (A predicted row too near the image's edge gives nothing: the
+      // rows around are then searched over the whole range.)
       search_row(predicted_row, lo, hi, true);
-      if (best_sad == std::numeric_limits<unsigned>::max()) continue;
+      const bool centred = best_sad != std::numeric_limits<unsigned>::max();
       const int centre_d = best_d;
       for (int k = 1; k <= rows_around; ++k)
-        for (const int row0 : {predicted_row - k, predicted_row + k})
-          search_row(row0, std::max(lo, centre_d - o.around_disparity_px),
-                     std::min(hi, centre_d + o.around_disparity_px), false);
+        for (const int row0 : {predicted_row - k, predicted_row + k}) {
+          if (centred)
+            search_row(row0, std::max(lo, centre_d - o.around_disparity_px),
+                       std::min(hi, centre_d + o.around_disparity_px), false);
+          else
+            search_row(row0, lo, hi, true);
+        }
     } else {
       for (int row0 = predicted_row - rows_around; row0 <= predicted_row + rows_around; ++row0)
         search_row(row0, lo, hi, true);

@@ -61,8 +61,9 @@ struct PointRefinementOptions {
   // its best elsewhere is matching something else. On the 126 sweep pairs
   // (42 cases x 3 frames): roll error rms 0.0444 deg and 91 pairs within
   // 0.05 over the whole range; 0.0458 and 88 at +-2, 0.0427 and 93 at +-4,
-  // 0.0425 and 96 at +-5 to +-8. 7: 15 disparities, one pass of the SAD
-  // kernels' 16 lanes.
+  // 0.0425 and 96 at +-5 to +-8 (0.0424 and 96 at 7 once a predicted row
+  // too near the image's edge falls back to the whole range on the rows
+  // around it). 7: 15 disparities, one pass of the SAD kernels' 16 lanes.
   int around_disparity_px = 7;
   int lk_iterations = 6;
   // Lucas-Kanade stops when a step is below this, pixels: a fiftieth of a
