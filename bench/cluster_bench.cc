@@ -32,6 +32,7 @@
 
 #include "../tests/raven/cluster/synthetic_scene.h"
 #include "raven/cluster/histogram_zoom.h"
+#include "raven/cluster/subpixel_edges.h"
 
 namespace raven {
 namespace {
@@ -186,6 +187,25 @@ void ClusterSizes(benchmark::internal::Benchmark* b) {
   for (const int busy : {0, 1}) b->Args({160, 120, busy})->Args({1280, 720, busy});
   b->Unit(benchmark::kMicrosecond);
 }
+
+// Sub-pixel edges of one fitted window (cluster/subpixel_edges.h), as the
+// pipeline refines each detection it reports: a 6x6 px sign (the `raven`
+// drive's typical target) and a 40x30 px one (a near vehicle at hd), drawn
+// with anti-aliased edges and sensor noise.
+void BM_SubpixelEdges(benchmark::State& state) {
+  const int side = static_cast<int>(state.range(0));
+  cv::Mat image(side + 20, side * 4 / 3 + 20, CV_8UC3);
+  cv::randn(image, cv::Scalar(90, 140, 60), cv::Scalar(3, 3, 3));
+  const cv::Rect face(10, 10, side * 4 / 3, side);
+  image(face).setTo(cv::Scalar(40, 30, 200));
+  image.row(face.y - 1).colRange(face.x, face.x + face.width).setTo(cv::Scalar(65, 85, 130));
+  const SubpixelEdgeOptions options;
+  for (auto _ : state) {
+    const SubpixelEdges e = RefineWindowEdges(image, face, options);
+    benchmark::DoNotOptimize(e.box);
+  }
+}
+BENCHMARK(BM_SubpixelEdges)->ArgName("side")->Arg(6)->Arg(30)->Unit(benchmark::kNanosecond);
 
 BENCHMARK(BM_HistogramZoom)->Apply(ClusterSizes);
 BENCHMARK(BM_HistogramZoomReference)->Apply(ClusterSizes);

@@ -61,6 +61,7 @@ struct RunFlags {
   double road_patch = RavenPipelineOptions{}.road_patch.fraction;
   int depth_edge_px = RavenPipelineOptions{}.depth_edge.min_width_px;
   std::string left_right_check = "on";
+  std::string subpixel_edges = "on";
   double patch_check = RavenPipelineOptions{}.patch_check.enabled ? RavenPipelineOptions{}.patch_check.max_ratio : 0.0;
   std::string interior_test = RavenPipelineOptions{}.depth_edge.interior_test ? "on" : "off";
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
@@ -300,6 +301,12 @@ Command AddRunCommand(CLI::App& root) {
                   "dropped (its match came from its borders: sky or a far facade seen between two "
                   "trees): on (default) | off")
       ->check(CLI::IsMember({"on", "off"}));
+  app->add_option("--subpixel-edges", flags->subpixel_edges,
+                  "Sub-pixel edges: a fitted window's size and centre are measured with its four "
+                  "edges placed between pixels by the colours of the pixels they cross (a pixel half "
+                  "covered by the object is half way between its colour and the background's); the "
+                  "box written stays in whole pixels: on (default) | off")
+      ->check(CLI::IsMember({"on", "off"}));
   app->add_option("--left-right-check", flags->left_right_check,
                   "Left-right check: a window whose match, matched back from the left image, shows "
                   "something farther than the window was found (a background hidden from the left "
@@ -448,6 +455,7 @@ Command AddRunCommand(CLI::App& root) {
     options.road_patch.fraction = f.road_patch;
     options.depth_edge.min_width_px = f.depth_edge_px;
     options.left_right.enabled = f.left_right_check == "on";
+    options.subpixel_edges.enabled = f.subpixel_edges == "on";
     options.patch_check.enabled = f.patch_check > 0;
     if (f.patch_check > 0) options.patch_check.max_ratio = f.patch_check;
     options.depth_edge.interior_test = f.interior_test == "on";
@@ -632,3 +640,4 @@ Command AddRunCommand(CLI::App& root) {
 }
 
 }  // namespace raven::cli
+

@@ -8,6 +8,7 @@ raven_add_library(raven_cluster
     feature_integral.cc
     window_merge.cc
     window_fit.cc
+    subpixel_edges.cc
     histogram_zoom.cc
   PUBLIC_LINK_LIBS
     opencv_core

@@ -202,12 +202,14 @@ int FuseWindowsByRange(const std::vector<RangedWindow>& in, const FuseOptions& o
 
 int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const int> order,
                              double min_iou, const cv::Size& image, int cell_px,
-                             NearDuplicateWorkspace& ws, std::vector<cv::Rect>& kept) {
+                             NearDuplicateWorkspace& ws, std::vector<cv::Rect>& kept,
+                             std::vector<int>* kept_index) {
   if (!(min_iou > 0 && min_iou <= 1))
     throw std::invalid_argument("DropNearDuplicateWindows: min_iou must be in (0, 1]");
   if (cell_px < 1) throw std::invalid_argument("DropNearDuplicateWindows: cell_px must be >= 1");
   const cv::Rect frame(0, 0, image.width, image.height);
   kept.clear();
+  if (kept_index) kept_index->clear();
   const int cols = (image.width + cell_px - 1) / cell_px, rows = (image.height + cell_px - 1) / cell_px;
   ws.cell_head.assign(static_cast<size_t>(cols) * rows, -1);
   ws.entry_next.clear();
@@ -247,6 +249,7 @@ int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const in
     }
     const int k = static_cast<int>(kept.size());
     kept.push_back(r);
+    if (kept_index) kept_index->push_back(i);
     ws.tested.push_back(0);
     for (int cy = r0; cy <= r1; ++cy) {
       for (int cx = c0; cx <= c1; ++cx) {

@@ -132,14 +132,16 @@ struct NearDuplicateWorkspace {
 // Visits rects in `order` and keeps each unless it overlaps an already kept
 // one with an intersection over union of at least min_iou (sharing a pixel,
 // and inter >= min_iou * union). kept: the kept rects in visiting order
-// (overwritten). The same answer as comparing each with every kept window,
+// (overwritten); kept_index, when given: the index into rects of each kept
+// one (overwritten). The same answer as comparing each with every kept window,
 // in time proportional to the neighbours: cell_px is the grid's cell side
 // (about the windows' size). Returns the number dropped. Rects must lie
 // inside image; throws std::invalid_argument otherwise, or when min_iou is
 // not in (0, 1] or cell_px < 1.
 int DropNearDuplicateWindows(std::span<const cv::Rect> rects, std::span<const int> order,
                              double min_iou, const cv::Size& image, int cell_px,
-                             NearDuplicateWorkspace& workspace, std::vector<cv::Rect>& kept);
+                             NearDuplicateWorkspace& workspace, std::vector<cv::Rect>& kept,
+                             std::vector<int>* kept_index = nullptr);
 
 // True when a and b share at least one pixel.
 inline bool RectsOverlap(const cv::Rect& a, const cv::Rect& b) { return (a & b).area() > 0; }

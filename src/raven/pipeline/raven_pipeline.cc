@@ -23,6 +23,7 @@ std::string RavenPipelineOptions::Check() const {
   if (!zoom_for_width)
     if (std::string e = zoom.Check(); !e.empty()) return "zoom." + e;
   if (std::string e = window_fit.Check(); !e.empty()) return "window_fit." + e;
+  if (std::string e = subpixel_edges.Check(); !e.empty()) return "subpixel_edges." + e;
   if (std::string e = correspondence.Check(); !e.empty()) return "correspondence." + e;
   if (!(min_range_m > 0)) return "min_range_m: must be > 0";
   if (std::string e = road_patch.Check(); !e.empty()) return "road_patch." + e;
@@ -187,10 +188,20 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
     // two-bin cells): all pairs cost 0.2 ms a frame at 160x120.
     result.counts.duplicates_dropped = DropNearDuplicateWindows(
         zoom_rects_, order_, options_.duplicate_iou, right_used_->size(),
-        std::max(8, 2 * options_.zoom.bin_px), duplicate_workspace_, window_rects_);
+        std::max(8, 2 * options_.zoom.bin_px), duplicate_workspace_, window_rects_, &window_source_);
   } else {
-    for (const int i : order_) window_rects_.push_back(zoom_rects_[i]);
+    window_source_.clear();
+    for (const int i : order_) {
+      window_rects_.push_back(zoom_rects_[i]);
+      window_source_.push_back(i);
+    }
   }
+  // Whether a window is a colour region's box (a fit, a second fit, a face
+  // or faint box), whose edges lie on the object's outline.
+  const auto colour_box = [&](int window) {
+    const int source = window_source_[window];
+    return options_.fit_windows && (source >= first_fits || fits_[source].status == WindowFitStatus::kFitted);
+  };
   result.counts.windows = static_cast<int>(window_rects_.size());
   t.zoom_ms = MsSince(stage);
 
@@ -290,6 +301,17 @@ void RavenPipeline::Process(const cv::Mat& left, const cv::Mat& right,
                                options_.correspondence, correspondence_workspace_, left_map)) {
       ++result.counts.rejected_left_right;
       continue;
+    }
+    // A colour region's box, reported as fitted: its size (and centre) from
+    // its edges placed between pixels (cluster/subpixel_edges.h). The box
+    // reported stays in whole pixels.
+    if (options_.subpixel_edges.enabled && !split.straddles && reported == window_rects_[r.index] &&
+        colour_box(r.index)) {
+      const SubpixelEdges edges = RefineWindowEdges(*right_used_, reported, options_.subpixel_edges);
+      if (edges.edges_moved > 0) {
+        const MappedWindow refined = MapWindow(*geometry_, edges.box, disparity_px, options_.depth);
+        if (refined.status == RangeStatus::kOk) m = refined;
+      }
     }
     Detection d;
     d.bbox = BoxPx{box.x, box.y, box.width, box.height};

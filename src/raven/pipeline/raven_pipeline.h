@@ -18,6 +18,7 @@
 #include <opencv2/core.hpp>
 
 #include "raven/cluster/histogram_zoom.h"
+#include "raven/cluster/subpixel_edges.h"
 #include "raven/cluster/window_fit.h"
 #include "raven/cluster/window_merge.h"
 #include "raven/core/rig.h"
@@ -96,6 +97,10 @@ struct RavenPipelineOptions {
   // step 6; its densities are set from `zoom`).
   bool fit_edge_test = true;
   WindowFitOptions window_fit;
+  // A fitted window's size from its edges placed between pixels by the
+  // colours they cross (cluster/subpixel_edges.h), when it is reported as
+  // fitted (not a half split off at a depth edge, not a fused block).
+  SubpixelEdgeOptions subpixel_edges;
   // With fit_windows: a zoom window whose fit found nothing conspicuous
   // (WindowFitStatus::kLowContrast: no pixel of it stands out from the
   // colours around it by min_seed_contrast) is not corresponded. Such a
@@ -188,6 +193,7 @@ class RavenPipeline final : public FramePipeline {
   std::vector<int> second_of_;          // their zoom windows' indices
   WindowFitWorkspace fit_workspace_;
   std::vector<cv::Rect> window_rects_;
+  std::vector<int> window_source_;  // per window: its index in zoom_rects_
   std::vector<int> order_;
   NearDuplicateWorkspace duplicate_workspace_;
   std::vector<WindowCorrespondence> correspondences_;

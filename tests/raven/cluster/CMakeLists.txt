@@ -4,6 +4,7 @@ raven_add_test(raven_cluster_test
     histogram_zoom_test.cc
     no_allocation_test.cc
     window_fit_test.cc
+    subpixel_edges_test.cc
     window_merge_test.cc
   LINK_LIBS raven_cluster opencv_imgproc
 )

@@ -244,9 +244,13 @@ TEST(DropNearDuplicateWindows, KeepsWhatTheAllPairsComparisonKeeps) {
       if (duplicate) ++expected_dropped; else expected.push_back(rects[i]);
     }
     const int cell = 4 + trial % 5 * 6;
-    EXPECT_EQ(DropNearDuplicateWindows(rects, order, iou, image, cell, ws, kept), expected_dropped)
+    std::vector<int> kept_index;
+    EXPECT_EQ(DropNearDuplicateWindows(rects, order, iou, image, cell, ws, kept, &kept_index),
+              expected_dropped)
         << "trial " << trial;
     EXPECT_EQ(kept, expected) << "trial " << trial;
+    ASSERT_EQ(kept_index.size(), kept.size()) << "trial " << trial;
+    for (size_t k = 0; k < kept.size(); ++k) EXPECT_EQ(rects[kept_index[k]], kept[k]) << "trial " << trial;
   }
 }
 
