@@ -134,10 +134,11 @@ TEST(RavenPipeline, RegistrationRestoresAMisalignedRig) {
 // AssignDetections: >= half of its box inside the sign's box grown by 1 px,
 // and no larger share inside another object, the facade or tree behind)
 // with the disparity within 1 px, and the median |width error| of those
-// detections.
+// detections' boxes (pixels) and of their sizes (metres: width and height).
 struct SignFinding {
   int present = 0, found = 0;
   double median_width_error = 1;
+  double median_size_error = 1;
   int phantoms = 0;  // detections on no truth object, over the same frames
 };
 
@@ -149,7 +150,7 @@ SignFinding FindSigns(const RavenPipelineOptions& po) {
   PipelineFrameResult result;
   sim::RenderedStereoFrame frame;
   SignFinding s;
-  std::vector<double> width_errors;
+  std::vector<double> width_errors, size_errors;
   const eval::EvalOptions eval_options;
   for (int f = 0; f < options.frames; ++f) {
     simulator.Render(f, &frame);
@@ -162,16 +163,20 @@ SignFinding FindSigns(const RavenPipelineOptions& po) {
       if (!sign || sign->bbox.w < 4 || sign->bbox.x + sign->bbox.w >= 159) continue;
       ++s.present;
       const int index = static_cast<int>(sign - frame.truth.objects.data());
-      double best = -1;
+      double best = -1, best_size = -1;
       for (size_t k = 0; k < result.detections.size(); ++k) {
         const Detection& d = result.detections[k];
         if (on[k] != index || std::abs(d.disparity_px - sign->disparity_px) > 1.0) continue;
         const double e = std::abs(d.bbox.w - sign->bbox.w) / sign->bbox.w;
+        const double size = 0.5 * (std::abs(d.size_m[0] / sign->size_m[0] - 1) +
+                                   std::abs(d.size_m[1] / sign->size_m[1] - 1));
+        if (best_size < 0 || size < best_size) best_size = size;
         if (best < 0 || e < best) best = e;
       }
       if (best >= 0) {
         ++s.found;
         width_errors.push_back(best);
+        size_errors.push_back(best_size);
       }
     }
   }
@@ -179,6 +184,8 @@ SignFinding FindSigns(const RavenPipelineOptions& po) {
     std::nth_element(width_errors.begin(), width_errors.begin() + width_errors.size() / 2,
                      width_errors.end());
     s.median_width_error = width_errors[width_errors.size() / 2];
+    std::nth_element(size_errors.begin(), size_errors.begin() + size_errors.size() / 2, size_errors.end());
+    s.median_size_error = size_errors[size_errors.size() / 2];
   }
   return s;
 }
@@ -201,6 +208,20 @@ TEST(RavenPipeline, WindowFittingFindsTheSignsWithTheirSize) {
   EXPECT_GT(now.found, before.found);
   EXPECT_LT(now.median_width_error, 0.3);
   EXPECT_LT(now.median_width_error, before.median_width_error);
+}
+
+// Sub-pixel edges (cluster/subpixel_edges.h): the signs' sizes in metres
+// measured from their fitted boxes' edges placed between pixels are nearer
+// the truth than from the whole-pixel boxes; the signs found as often.
+TEST(RavenPipeline, SubpixelEdgesMeasureTheSignsSizes) {
+  RavenPipelineOptions off;
+  off.subpixel_edges.enabled = false;
+  const SignFinding before = FindSigns(off);
+  const SignFinding now = FindSigns(RavenPipelineOptions{});
+  std::printf("median |size error| %.3f -> %.3f, signs found %d -> %d of %d\n", before.median_size_error,
+              now.median_size_error, before.found, now.found, now.present);
+  EXPECT_EQ(now.found, before.found);
+  EXPECT_LT(now.median_size_error, 0.9 * before.median_size_error);
 }
 
 // The depth-edge test (match/depth_edge.h) reports a window across an
