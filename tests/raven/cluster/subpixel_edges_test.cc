@@ -2,6 +2,7 @@
 
 #include <algorithm>
 #include <cmath>
+#include <cstdio>
 #include <random>
 #include <stdexcept>
 
@@ -85,6 +86,7 @@ TEST(SubpixelEdges, HalvesTheSizeErrorUnderSensorNoise) {
   }
   whole /= 2 * trials;
   refined /= 2 * trials;
+  std::printf("mean |size error|, px: whole-pixel box %.3f, refined %.3f\n", whole, refined);
   EXPECT_GT(whole, 0.2);  // the whole-pixel box misses by a quarter pixel on average
   EXPECT_LT(refined, 0.5 * whole) << "whole " << whole << " refined " << refined;
 }
