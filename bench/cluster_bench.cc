@@ -189,9 +189,10 @@ void ClusterSizes(benchmark::internal::Benchmark* b) {
 }
 
 // Sub-pixel edges of one fitted window (cluster/subpixel_edges.h), as the
-// pipeline refines each detection it reports: a 6x6 px sign (the `raven`
-// drive's typical target) and a 40x30 px one (a near vehicle at hd), drawn
-// with anti-aliased edges and sensor noise.
+// pipeline refines each detection it reports: an 8x6 px face (about the
+// `raven` drive's typical target) and a 40x30 px one (a near vehicle at
+// hd), on a background with 3 levels of sensor noise, the row above the
+// face half covered.
 void BM_SubpixelEdges(benchmark::State& state) {
   const int side = static_cast<int>(state.range(0));
   cv::Mat image(side + 20, side * 4 / 3 + 20, CV_8UC3);

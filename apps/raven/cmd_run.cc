@@ -61,7 +61,7 @@ struct RunFlags {
   double road_patch = RavenPipelineOptions{}.road_patch.fraction;
   int depth_edge_px = RavenPipelineOptions{}.depth_edge.min_width_px;
   std::string left_right_check = "on";
-  std::string subpixel_edges = "on";
+  std::string subpixel_edges = RavenPipelineOptions{}.subpixel_edges.enabled ? "on" : "off";
   double patch_check = RavenPipelineOptions{}.patch_check.enabled ? RavenPipelineOptions{}.patch_check.max_ratio : 0.0;
   std::string interior_test = RavenPipelineOptions{}.depth_edge.interior_test ? "on" : "off";
   double min_disparity_px = RavenPipelineOptions{}.depth.min_disparity_px;
@@ -640,4 +640,3 @@ Command AddRunCommand(CLI::App& root) {
 }
 
 }  // namespace raven::cli
-
